@@ -1,0 +1,99 @@
+"""Parameter dataclass helpers shared by every model, user and controller.
+
+Each tunable parameter is a field of a frozen, keyword-only dataclass declared with
+:func:`param`, which records its SI unit, the thesis symbol and the equation or table it
+comes from. ``__post_init__`` calls :func:`validate` so that an invalid value raises a
+:class:`ParameterError` naming the field. The scenario layer reads the same metadata to
+build its configuration schema, so every default lives in exactly one place: the field.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from typing import Any
+
+
+class ParameterError(ValueError):
+    """An invalid parameter value; ``field`` names the offending dataclass field."""
+
+    def __init__(self, field: str, message: str) -> None:
+        super().__init__(f"{field}: {message}")
+        self.field = field
+        self.message = message
+
+
+def param(
+    default: Any,
+    *,
+    unit: str = "",
+    symbol: str = "",
+    source: str = "",
+    doc: str = "",
+    gt: float | None = None,
+    ge: float | None = None,
+    lt: float | None = None,
+    le: float | None = None,
+    choices: tuple[Any, ...] | None = None,
+) -> Any:
+    """Declare a parameter field with its unit [SI], thesis symbol and source.
+
+    ``gt``/``ge``/``lt``/``le`` are bounds checked by :func:`validate`; ``choices``
+    restricts a string field. A field with ``unit="rad"`` is exposed in scenario files
+    in degrees, under the key ``<name>_deg``.
+    """
+    meta = {
+        "unit": unit,
+        "symbol": symbol,
+        "source": source,
+        "doc": doc,
+        "gt": gt,
+        "ge": ge,
+        "lt": lt,
+        "le": le,
+        "choices": choices,
+    }
+    if isinstance(default, (list, dict, set)):
+        raise TypeError("mutable defaults are not allowed; use a tuple")
+    return dataclasses.field(default=default, metadata=meta)
+
+
+def validate(obj: Any) -> None:
+    """Check every :func:`param` field of a dataclass instance against its bounds."""
+    for f in dataclasses.fields(obj):
+        meta = f.metadata
+        if not meta or "unit" not in meta:
+            continue
+        value = getattr(obj, f.name)
+        choices = meta.get("choices")
+        if choices is not None:
+            if value not in choices:
+                raise ParameterError(f.name, f"expected one of {list(choices)}, got {value!r}")
+            continue
+        if isinstance(value, bool) or value is None:
+            continue
+        if isinstance(value, (int, float)):
+            if not math.isfinite(value):
+                raise ParameterError(f.name, f"expected a finite number, got {value!r}")
+            for key, ok, word in (
+                ("gt", lambda v, b: v > b, ">"),
+                ("ge", lambda v, b: v >= b, ">="),
+                ("lt", lambda v, b: v < b, "<"),
+                ("le", lambda v, b: v <= b, "<="),
+            ):
+                bound = meta.get(key)
+                if bound is not None and not ok(value, bound):
+                    raise ParameterError(f.name, f"expected a value {word} {_fmt(bound)}, got {value!r}")
+
+
+def _fmt(bound: float) -> str:
+    return f"{bound:g}"
+
+
+def describe(cls: type) -> list[dict[str, Any]]:
+    """Rows (name, default, unit, symbol, source, doc) documenting a parameter class."""
+    rows = []
+    for f in dataclasses.fields(cls):
+        meta = dict(f.metadata)
+        rows.append({"name": f.name, "default": f.default, **meta})
+    return rows

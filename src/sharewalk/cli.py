@@ -1,0 +1,184 @@
+"""Command-line interface: ``sharewalk demo``, ``sharewalk run SCENARIO.toml``.
+
+Exit status: 0 on success, 2 on invalid input (the message names the file, the key path
+and what was expected), 1 on an internal error.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from importlib import resources
+from pathlib import Path as FsPath
+from typing import Any, Callable, Sequence
+
+from rich.console import Console
+from rich.table import Table
+
+from . import __version__
+from .metrics.core import CORE_METRIC_KEYS
+from .sim.result import Result
+from .sim.scenario import Scenario, ScenarioError, load_scenario, parse_scenario, simulate
+
+EXIT_OK, EXIT_INTERNAL, EXIT_INPUT = 0, 1, 2
+
+err_console = Console(stderr=True, highlight=False)
+out_console = Console(highlight=False)
+
+
+class InputError(Exception):
+    """Bad command-line input (exit 2)."""
+
+
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="sharewalk",
+        description="Authority-sharing control of assistive robotic walkers: simulate "
+                    "guidance strategies on walker models with simulated users.")
+    p.add_argument("--version", action="version", version=f"sharewalk {__version__}")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND")
+
+    demo = sub.add_parser("demo", help="run the user alone and the robot in control on the same "
+                                       "path and user, side by side")
+    demo.add_argument("--out", default="sharewalk-demo", help="output folder (default: %(default)s)")
+    demo.add_argument("--seed", type=int, default=None, help="override the demo seed")
+    demo.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
+
+    run = sub.add_parser("run", help="simulate a scenario file")
+    run.add_argument("scenario", help="scenario TOML file")
+    run.add_argument("--out", default=None, help="output folder (default: out/<scenario name>)")
+    run.add_argument("--seed", type=int, default=None, help="override [sim] seed")
+    run.add_argument("--batch", type=int, default=None, help="override [sim] batch (walkers)")
+    run.add_argument("--json", action="store_true",
+                     help="print only the metrics, as one JSON object, on stdout")
+    return p
+
+
+def _progress(enabled: bool) -> tuple[Callable[[float], None] | None, Callable[[], None]]:
+    """A progress callback that shows a bar on stderr once a run passes one second."""
+    if not enabled:
+        return None, lambda: None
+    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
+    start = time.monotonic()
+    state: dict[str, Any] = {}
+
+    def update(fraction: float) -> None:
+        if "bar" not in state:
+            if time.monotonic() - start < 1.0:
+                return
+            bar = Progress(TextColumn("simulating"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
+                           TimeRemainingColumn(), console=err_console, transient=True)
+            bar.start()
+            state["bar"], state["task"] = bar, bar.add_task("sim", total=1.0)
+        state["bar"].update(state["task"], completed=fraction)
+
+    def close() -> None:
+        if "bar" in state:
+            state["bar"].stop()
+
+    return update, close
+
+
+def _run_scenario(scenario: Scenario, *, seed: int | None, batch: int | None,
+                  show_progress: bool) -> Result:
+    update, close = _progress(show_progress)
+    try:
+        return simulate(scenario, seed=seed, batch=batch, progress=update)
+    finally:
+        close()
+
+
+def _metrics_table(runs: dict[str, Result]) -> Table:
+    table = Table(title="metrics")
+    table.add_column("metric")
+    for name in runs:
+        table.add_column(name, justify="right")
+    keys = list(CORE_METRIC_KEYS) + sorted({k for r in runs.values() for k in r.metrics}
+                                           - set(CORE_METRIC_KEYS))
+    for key in keys:
+        cells = []
+        for r in runs.values():
+            v = r.metrics.get(key)
+            cells.append("-" if v is None else (f"{v:.4g}" if isinstance(v, float) else str(v)))
+        table.add_row(key, *cells)
+    return table
+
+
+def _finish(runs: dict[str, Result], out: FsPath, as_json: bool) -> None:
+    from .io.outputs import json_ready, write_outputs
+
+    files = write_outputs(out, runs)
+    if as_json:
+        metrics = next(iter(runs.values())).metrics if len(runs) == 1 else {
+            n: r.metrics for n, r in runs.items()}
+        sys.stdout.write(json.dumps(json_ready(metrics)) + "\n")
+    else:
+        out_console.print(_metrics_table(runs))
+        out_console.print("wrote " + ", ".join(str(f) for f in files.values()))
+
+
+def cmd_run(args: argparse.Namespace) -> int:
+    if args.batch is not None and args.batch < 1:
+        raise InputError("--batch: expected an integer >= 1")
+    if args.seed is not None and args.seed < 0:
+        raise InputError("--seed: expected an integer >= 0")
+    scenario = load_scenario(args.scenario)
+    out = FsPath(args.out) if args.out else FsPath("out") / FsPath(args.scenario).stem
+    result = _run_scenario(scenario, seed=args.seed, batch=args.batch, show_progress=True)
+    _finish({scenario.strategy: result}, out, args.json)
+    return EXIT_OK
+
+
+def demo_scenario() -> dict[str, Any]:
+    """The bundled demo scenario (a drifting, oscillating-speed user on a clothoid path)."""
+    import tomllib
+
+    text = resources.files("sharewalk").joinpath("data/scenarios/demo.toml").read_text("utf-8")
+    return tomllib.loads(text)
+
+
+def cmd_demo(args: argparse.Namespace) -> int:
+    if args.seed is not None and args.seed < 0:
+        raise InputError("--seed: expected an integer >= 0")
+    base = demo_scenario()
+    runs: dict[str, Result] = {}
+    for strategy in ("none", "path_following"):
+        data = json.loads(json.dumps(base))
+        data["controller"] = {"strategy": strategy}
+        scenario = parse_scenario(data, source="demo.toml")
+        runs[strategy] = _run_scenario(scenario, seed=args.seed, batch=None, show_progress=True)
+    _finish(runs, FsPath(args.out), args.json)
+    return EXIT_OK
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = _parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return EXIT_OK
+    try:
+        return {"run": cmd_run, "demo": cmd_demo}[args.command](args)
+    except ScenarioError as exc:
+        err_console.print(f"error: invalid scenario\n{exc}", markup=False)
+        return EXIT_INPUT
+    except InputError as exc:
+        err_console.print(f"error: {exc}", markup=False)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        err_console.print("interrupted", markup=False)
+        return EXIT_INTERNAL
+    except Exception as exc:  # an internal error: report it briefly, traceback on request
+        if os.environ.get("SHAREWALK_DEBUG"):
+            raise
+        err_console.print(f"internal error: {type(exc).__name__}: {exc} "
+                          "(set SHAREWALK_DEBUG=1 for the traceback)", markup=False)
+        return EXIT_INTERNAL
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

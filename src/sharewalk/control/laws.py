@@ -1,0 +1,196 @@
+"""Path-following laws on the dynamic Frenet frame: Theorem 1 (2.12) and law (6.2).
+
+Both are controllers in the sense of :mod:`sharewalk.control.base`: the robot holds the
+authority at every step and requests an angular velocity; the forward velocity ``v`` is
+the user's and is only measured. Their state is the abscissa ``s`` of their dynamic
+Frenet frame, initialised at the closest point of the path to the first observed pose.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._params import param, validate
+from ..geometry.angles import wrap_angle
+from ..geometry.path import Path
+from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
+from .base import Command, Observation
+
+FloatArray = NDArray[np.float64]
+
+
+class FrameState(NamedTuple):
+    """State of a controller that owns a dynamic Frenet frame: its abscissa ``s`` [m]."""
+
+    s: FloatArray
+
+
+def initial_abscissa(path: Path, batch: int, observation: Observation | None) -> FloatArray:
+    """``s(0)``: the closest point of the path to the first pose, or 0 without a pose."""
+    if observation is None:
+        return np.zeros(batch)
+    s = path.project(observation.x, observation.y).s
+    return np.broadcast_to(s, (batch,)).astype(float)
+
+
+@dataclass(frozen=True, kw_only=True)
+class AttitudeLawParams:
+    """Parameters of the attitude law (6.2) with the frame velocity (4.7)."""
+
+    kappa: float = param(4.0, unit="1/m", symbol="kappa", source="(6.2); kappa = 4 in §6.6",
+                         doc="attitude error gain", gt=0.0)
+    kappa_x: float = param(1.0, unit="1/m", symbol="kappa_x", source="(4.7); kappa_x = 1 in §7.5, §8.5",
+                           doc="longitudinal gain of the frame velocity", gt=0.0)
+    approach_gain: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10)",
+                                 doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class SoetantoParams:
+    """Gains of Theorem 1 (2.12) (Soetanto et al.). The thesis gives no values; these
+    converge smoothly for a walker at 0.5-1.5 m/s (see tests/control/test_laws.py)."""
+
+    kappa1: float = param(1.0, unit="1/s", symbol="kappa_1", source="(2.12)",
+                          doc="frame velocity gain on l_x", gt=0.0)
+    kappa2: float = param(2.0, unit="1/s", symbol="kappa_2", source="(2.12)",
+                          doc="attitude error gain", gt=0.0)
+    kappa3: float = param(1.0, unit="1/m^2", symbol="kappa_3", source="(2.12), (2.13)",
+                          doc="lateral error gain (weights (2.13))", gt=0.0)
+    approach_gain: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10)",
+                                 doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+class FrameTerms(NamedTuple):
+    """Walker coordinates in the dynamic frame at ``s`` and the attitude error."""
+
+    l_x: FloatArray
+    l_y: FloatArray
+    theta_tilde: FloatArray
+    kappa: FloatArray
+    delta: FloatArray
+    ddelta: FloatArray
+    e_theta: FloatArray
+
+
+def frame_terms(path: Path, s: FloatArray, obs: Observation, approach: TanhApproach) -> FrameTerms:
+    """``(l_x, l_y, theta~)`` of the pose in the frame at ``s`` (the coordinates (2.10)
+    integrates), ``c(s)``, ``delta(l_y)``, ``delta'(l_y)`` and ``e_theta = theta~ - delta``
+    wrapped as in §2.2.5."""
+    p = path.evaluate(s)
+    c = np.cos(p.theta)
+    sn = np.sin(p.theta)
+    ex = obs.x - p.x
+    ey = obs.y - p.y
+    l_y = ey * c - ex * sn
+    theta_tilde = wrap_angle(obs.theta - p.theta)
+    delta, ddelta = approach.delta_and_slope(l_y)
+    return FrameTerms(ex * c + ey * sn, l_y, theta_tilde, p.kappa, delta, ddelta,
+                      wrap_angle(theta_tilde - delta))
+
+
+class AttitudeTerms(NamedTuple):
+    """:class:`FrameTerms` plus ``xi_dot`` of (4.7) and ``gamma`` of (5.6)."""
+
+    frame: FrameTerms
+    xi_dot: FloatArray
+    gamma: FloatArray
+
+
+def attitude_terms(path: Path, s: FloatArray, obs: Observation, approach: TanhApproach,
+                   kappa_x: float) -> AttitudeTerms:
+    """``xi_dot = cos(theta~) + kappa_x l_x`` (4.7) and
+    ``gamma = c xi_dot + (-c xi_dot l_x + sin(theta~)) delta'(l_y)`` (5.6)."""
+    f = frame_terms(path, s, obs, approach)
+    xi_dot = np.cos(f.theta_tilde) + kappa_x * f.l_x
+    kc = f.kappa * xi_dot
+    gamma = kc + (np.sin(f.theta_tilde) - kc * f.l_x) * f.ddelta
+    return AttitudeTerms(f, xi_dot, gamma)
+
+
+def frame_signals(s: FloatArray, f: FrameTerms) -> dict[str, FloatArray]:
+    """The dynamic-frame quantities every frame-owning strategy logs."""
+    return {"s": s, "l_x": f.l_x, "l_y": f.l_y, "theta_tilde": f.theta_tilde, "e_theta": f.e_theta}
+
+
+class AttitudeLaw:
+    """Law (6.2): ``omega* = v (gamma - kappa e_theta)``, Theorem 5.
+
+    Along (2.10) it gives ``d/dt (e_theta^2 / 2) = -v kappa e_theta^2``: ``e_theta`` decays
+    as ``exp(-kappa * integral of v dt)``, and a still walker (``v = 0``) never rotates.
+    The frame moves with (4.7), ``s_dot = v (cos(theta~) + kappa_x l_x)``.
+    """
+
+    actuators: tuple[str, ...] = ()
+    imposes_omega = True
+
+    def __init__(self, path: Path, params: AttitudeLawParams | None = None) -> None:
+        self.path = path
+        self.params = params or AttitudeLawParams()
+        self.approach = TanhApproach(k=self.params.approach_gain)
+
+    def init(self, batch: int, observation: Observation | None = None) -> FrameState:
+        return FrameState(initial_abscissa(self.path, batch, observation))
+
+    def step(self, state: FrameState, obs: Observation, dt: float) -> tuple[FrameState, Command]:
+        p = self.params
+        a = attitude_terms(self.path, state.s, obs, self.approach, p.kappa_x)
+        curvature = a.gamma - p.kappa * a.frame.e_theta
+        omega = obs.v * curvature
+        s_next = np.clip(state.s + obs.v * a.xi_dot * dt, 0.0, self.path.length)
+        command = Command(authority=np.ones_like(omega), omega=omega, curvature=curvature,
+                          signals=frame_signals(state.s, a.frame))
+        return FrameState(s_next), command
+
+
+class SoetantoLaw:
+    """Theorem 1 (2.12) of Soetanto et al.:
+
+    ``s_dot = v cos(theta~) + kappa_1 l_x``,
+    ``omega = c s_dot + delta_dot - kappa_3 l_y v (sin theta~ - sin delta)/(theta~ - delta)
+    - kappa_2 (theta~ - delta)``,
+
+    with the Lyapunov function (2.13) ``V = (l_x^2 + l_y^2)/2 + (theta~ - delta)^2 /
+    (2 kappa_3)`` non-increasing. Unlike (6.2) it rotates a still walker (``kappa_2``
+    term), which users dislike (§6.4) and which is singular for front steering (§7.6.1).
+    """
+
+    actuators: tuple[str, ...] = ()
+    imposes_omega = True
+
+    def __init__(self, path: Path, params: SoetantoParams | None = None) -> None:
+        self.path = path
+        self.params = params or SoetantoParams()
+        self.approach = TanhApproach(k=self.params.approach_gain)
+
+    def init(self, batch: int, observation: Observation | None = None) -> FrameState:
+        return FrameState(initial_abscissa(self.path, batch, observation))
+
+    def step(self, state: FrameState, obs: Observation, dt: float) -> tuple[FrameState, Command]:
+        p = self.params
+        f = frame_terms(self.path, state.s, obs, self.approach)
+        v = obs.v
+        e = f.e_theta
+        s_dot = v * np.cos(f.theta_tilde) + p.kappa1 * f.l_x
+        l_y_dot = -f.kappa * s_dot * f.l_x + v * np.sin(f.theta_tilde)  # (2.10)
+        delta_dot = f.ddelta * l_y_dot
+        # (sin(delta + e) - sin(delta)) / e = cos(delta + e/2) sinc(e/2), finite at e = 0
+        ratio = np.cos(f.delta + 0.5 * e) * np.sinc(0.5 * e / np.pi)
+        omega = f.kappa * s_dot + delta_dot - p.kappa3 * f.l_y * v * ratio - p.kappa2 * e
+        s_next = np.clip(state.s + s_dot * dt, 0.0, self.path.length)
+        return FrameState(s_next), Command(authority=np.ones_like(omega), omega=omega,
+                                           signals=frame_signals(state.s, f))
+
+
+def lyapunov_soetanto(l_x: FloatArray, l_y: FloatArray, e: FloatArray, kappa3: float) -> FloatArray:
+    """The Lyapunov function (2.13)."""
+    return 0.5 * (l_x**2 + l_y**2) + 0.5 * e**2 / kappa3

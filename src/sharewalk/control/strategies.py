@@ -1,0 +1,59 @@
+"""Authority-sharing strategies built on the path-following laws.
+
+``"none"``: the user alone (a plain rollator); ``"path_following"``: the robot always in
+control with law (6.2) or Theorem 1 (2.12). Issue-level strategies (braking, haptic,
+simulated passivity, variable stiffness) add their own classes with the same contract.
+"""
+
+from __future__ import annotations
+
+
+import numpy as np
+
+from dataclasses import dataclass
+
+from .._params import param, validate
+from ..geometry.path import Path
+from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
+from .base import Command, Observation
+from .laws import FrameState, frame_signals, frame_terms, initial_abscissa
+
+
+
+@dataclass(frozen=True, kw_only=True)
+class UserOnlyParams:
+    """Parameters of the monitoring frame of strategy ``"none"`` (it never acts)."""
+
+    kappa_x: float = param(1.0, unit="1/m", symbol="kappa_x", source="(4.7)",
+                           doc="frame velocity gain", gt=0.0)
+    approach_gain: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10)",
+                                 doc="gain of delta(l) used for the logged e_theta", gt=0.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+class UserOnly:
+    """Strategy ``"none"``: the robot never acts; the walker is an ordinary rollator.
+
+    It still tracks a dynamic Frenet frame (4.7) so that the same
+    signals (``e_theta``, ``l_y``) are logged as for the other strategies.
+    """
+
+    actuators: tuple[str, ...] = ()
+    imposes_omega = False
+
+    def __init__(self, path: Path, params: UserOnlyParams | None = None) -> None:
+        self.path = path
+        self.params = params or UserOnlyParams()
+        self.approach = TanhApproach(k=self.params.approach_gain)
+
+    def init(self, batch: int, observation: Observation | None = None) -> FrameState:
+        return FrameState(initial_abscissa(self.path, batch, observation))
+
+    def step(self, state: FrameState, obs: Observation, dt: float) -> tuple[FrameState, Command]:
+        f = frame_terms(self.path, state.s, obs, self.approach)
+        s_dot = obs.v * (np.cos(f.theta_tilde) + self.params.kappa_x * f.l_x)
+        s_next = np.clip(state.s + s_dot * dt, 0.0, self.path.length)
+        z = np.zeros_like(state.s)
+        return FrameState(s_next), Command(authority=z, omega=z, signals=frame_signals(state.s, f))

@@ -1,0 +1,444 @@
+"""Planar paths parameterized by arc length: lines, circular arcs and clothoid splines.
+
+A path (thesis §2.2.1) maps the curvilinear abscissa ``s`` [m] to a desired pose
+``(x_d(s), y_d(s), theta_d(s))`` with curvature ``c(s) = d theta_d / ds`` [1/m].
+
+Every path here is a chain of *clothoid pieces*: pieces whose curvature is affine in the
+arc length (``theta(u) = theta0 + kappa0 u + dkappa u^2 / 2``). Lines (``kappa0 = dkappa =
+0``) and arcs (``dkappa = 0``) are exact special cases; G1 clothoid splines through
+waypoints are fitted with the ``Clothoids`` library (E. Bertolazzi's bindings), which is
+used only while the path is built. The built path is then sampled into arrays (every
+``spacing`` metres, and at every piece joint) and all evaluation and projection is
+vectorized numpy over a batch of arc lengths or points, so the 7 ms control loop never
+calls the library per walker per step.
+
+Between two samples the heading and curvature are exact (the piece's own polynomials);
+the position uses the chord of the local arc, with an error below ``kappa'^2 h^5`` (about
+1e-9 m for a 2 cm spacing).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple, Sequence
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.spatial import cKDTree
+
+from .angles import wrap_angle
+
+FloatArray = NDArray[np.float64]
+
+#: Default distance between path samples [m]. 2 cm keeps chord errors below 1e-6 m on
+#: curvatures up to 2 1/m while a 50 m path needs only 2 500 samples.
+DEFAULT_SPACING_M = 0.02
+
+
+class PathError(ValueError):
+    """A path cannot be built from the given geometry."""
+
+
+@dataclass(frozen=True)
+class Piece:
+    """A clothoid piece: start pose, initial curvature, curvature rate and length.
+
+    Attributes
+    ----------
+    x0, y0 : float
+        Start point [m].
+    theta0 : float
+        Start heading [rad].
+    kappa0 : float
+        Curvature at the start [1/m].
+    dkappa : float
+        Curvature derivative along the arc length [1/m^2] (0 for lines and arcs).
+    length : float
+        Arc length [m], > 0.
+    """
+
+    x0: float
+    y0: float
+    theta0: float
+    kappa0: float
+    dkappa: float
+    length: float
+
+    def theta(self, u: FloatArray) -> FloatArray:
+        return self.theta0 + u * (self.kappa0 + 0.5 * self.dkappa * u)
+
+    def end_pose(self) -> tuple[float, float, float]:
+        x, y = self.points(np.array([self.length]))
+        return float(x[0]), float(y[0]), float(self.theta(np.array([self.length]))[0])
+
+    def points(self, u: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """Positions at local arc lengths ``u`` [m] (exact for lines, arcs, clothoids)."""
+        if self.dkappa == 0.0:
+            # Chord of a circular arc: length u*sinc(kappa u / 2) along the mid heading.
+            half = 0.5 * self.kappa0 * u
+            chord = u * np.sinc(half / np.pi)
+            mid = self.theta0 + half
+            return self.x0 + chord * np.cos(mid), self.y0 + chord * np.sin(mid)
+        import Clothoids  # only while building: the hot loop uses the sampled arrays
+
+        curve = Clothoids.ClothoidCurve()
+        curve.build(self.x0, self.y0, self.theta0, self.kappa0, self.dkappa, self.length)
+        xy = np.array([curve.eval(float(ui)) for ui in u], dtype=float).reshape(-1, 2)
+        return xy[:, 0], xy[:, 1]
+
+
+class PathPoint(NamedTuple):
+    """Path quantities at arc lengths ``s``: ``x_d``, ``y_d`` [m], ``theta_d`` [rad],
+    curvature ``kappa`` = c(s) [1/m] and its derivative ``dkappa`` = dc/ds [1/m^2]."""
+
+    x: FloatArray
+    y: FloatArray
+    theta: FloatArray
+    kappa: FloatArray
+    dkappa: FloatArray
+
+
+class Projection(NamedTuple):
+    """Closest point of a path to a query point (the static Frenet frame, §2.2.2).
+
+    ``s`` [m] is the arc length of the closest point, ``l`` [m] the signed lateral
+    coordinate (positive on the left of the path direction), ``lx`` [m] the longitudinal
+    offset (zero except beyond the path ends), ``distance`` [m] the Euclidean distance,
+    and ``x_d``, ``y_d``, ``theta_d``, ``kappa`` the path quantities at ``s``.
+    """
+
+    s: FloatArray
+    l: FloatArray
+    lx: FloatArray
+    distance: FloatArray
+    x_d: FloatArray
+    y_d: FloatArray
+    theta_d: FloatArray
+    kappa: FloatArray
+
+
+class Path:
+    """A G1 chain of clothoid pieces, sampled for fast vectorized evaluation.
+
+    Build paths with :meth:`line`, :meth:`arc`, :meth:`from_pieces`,
+    :meth:`clothoid_spline` or :meth:`from_waypoints`.
+    """
+
+    def __init__(self, pieces: Sequence[Piece], *, spacing: float = DEFAULT_SPACING_M,
+                 waypoints: ArrayLike | None = None, g1_tolerance: float = 1e-6) -> None:
+        if not pieces:
+            raise PathError("a path needs at least one piece")
+        if not (spacing > 0 and math.isfinite(spacing)):
+            raise PathError(f"sample spacing must be a positive number of metres, got {spacing!r}")
+        for p in pieces:
+            vals = (p.x0, p.y0, p.theta0, p.kappa0, p.dkappa, p.length)
+            if not all(math.isfinite(v) for v in vals):
+                raise PathError(f"non-finite piece {p}")
+            if p.length <= 0:
+                raise PathError(f"piece length must be > 0 m, got {p.length}")
+        for a, b in zip(pieces[:-1], pieces[1:]):
+            xe, ye, te = a.end_pose()
+            if math.hypot(xe - b.x0, ye - b.y0) > 1e-6 or abs(wrap_angle(te - b.theta0)) > g1_tolerance:
+                raise PathError("consecutive pieces must join with continuous position and heading (G1)")
+        self.pieces: tuple[Piece, ...] = tuple(pieces)
+        self.spacing = float(spacing)
+        self.waypoints = None if waypoints is None else np.asarray(waypoints, dtype=float)
+        self._sample()
+
+    # ------------------------------------------------------------------ building
+    def _sample(self) -> None:
+        s_list, x_list, y_list, th_list, k_list, dk_list = [], [], [], [], [], []
+        s_start = 0.0
+        theta_offset = 0.0
+        for idx, p in enumerate(self.pieces):
+            n = max(1, int(math.ceil(p.length / self.spacing)))
+            last = idx == len(self.pieces) - 1
+            u = np.linspace(0.0, p.length, n + 1)
+            if not last:
+                u = u[:-1]
+            x, y = p.points(u)
+            th = p.theta(u)
+            if idx > 0:
+                # keep the sampled heading continuous (unwrapped) across piece joints
+                prev = self.pieces[idx - 1]
+                prev_end = float(prev.theta(np.array([prev.length]))[0]) + theta_offset
+                theta_offset = prev_end - p.theta0 + float(wrap_angle(p.theta0 - prev_end))
+                th = th + theta_offset
+            s_list.append(s_start + u)
+            x_list.append(x)
+            y_list.append(y)
+            th_list.append(th)
+            k_list.append(p.kappa0 + p.dkappa * u)
+            dk_list.append(np.full_like(u, p.dkappa))
+            s_start += p.length
+        self._s = np.concatenate(s_list)
+        self._x = np.concatenate(x_list)
+        self._y = np.concatenate(y_list)
+        self._th = np.concatenate(th_list)
+        self._k = np.concatenate(k_list)
+        self._dk = np.concatenate(dk_list)
+        self.length = float(s_start)
+        self._s[-1] = self.length
+        self._last = len(self._s) - 2
+        self._tree = cKDTree(np.column_stack([self._x, self._y]))
+        # segment chords for projection
+        self._seg_dx = np.diff(self._x)
+        self._seg_dy = np.diff(self._y)
+        self._seg_len2 = np.maximum(self._seg_dx**2 + self._seg_dy**2, 1e-300)
+
+    @classmethod
+    def line(cls, start: ArrayLike, end: ArrayLike, **kw: float) -> "Path":
+        """Straight segment from ``start`` to ``end`` [m]."""
+        p0 = np.asarray(start, dtype=float)
+        p1 = np.asarray(end, dtype=float)
+        d = p1 - p0
+        length = float(np.hypot(*d))
+        if not length > 1e-9:
+            raise PathError("a line needs two distinct points")
+        piece = Piece(float(p0[0]), float(p0[1]), float(np.arctan2(d[1], d[0])), 0.0, 0.0, length)
+        return cls([piece], waypoints=np.vstack([p0, p1]), **kw)
+
+    @classmethod
+    def arc(cls, center: ArrayLike, radius: float, start_angle: float, sweep: float,
+            **kw: float) -> "Path":
+        """Circular arc of ``radius`` [m] about ``center``, from polar angle
+        ``start_angle`` [rad] through ``sweep`` [rad] (positive: counter-clockwise)."""
+        if not (radius > 0 and math.isfinite(radius)):
+            raise PathError(f"arc radius must be > 0 m, got {radius!r}")
+        if not (sweep != 0 and math.isfinite(sweep)):
+            raise PathError("arc sweep must be a non-zero finite angle")
+        c = np.asarray(center, dtype=float)
+        direction = 1.0 if sweep > 0 else -1.0
+        x0 = c[0] + radius * math.cos(start_angle)
+        y0 = c[1] + radius * math.sin(start_angle)
+        theta0 = start_angle + direction * math.pi / 2
+        piece = Piece(float(x0), float(y0), float(wrap_angle(theta0)), direction / radius, 0.0,
+                      abs(sweep) * radius)
+        return cls([piece], **kw)
+
+    @classmethod
+    def from_pieces(cls, x0: float, y0: float, theta0: float,
+                    pieces: Sequence[tuple[float, float, float]], **kw: float) -> "Path":
+        """Chain pieces given as ``(length, kappa0, dkappa)`` from the pose ``(x0, y0, theta0)``."""
+        out = []
+        x, y, th = float(x0), float(y0), float(theta0)
+        for length, k0, dk in pieces:
+            p = Piece(x, y, th, float(k0), float(dk), float(length))
+            out.append(p)
+            if not (p.length > 0):
+                raise PathError(f"piece length must be > 0 m, got {length}")
+            x, y, th = p.end_pose()
+        return cls(out, **kw)
+
+    @classmethod
+    def clothoid_spline(cls, waypoints: ArrayLike, start_heading: float | None = None,
+                        headings: ArrayLike | None = None, **kw: float) -> "Path":
+        """G1 clothoid spline through ``waypoints`` (N x 2, metres).
+
+        The headings at the waypoints are those of the library's G1 spline
+        (``ClothoidList.build_G1``) unless ``headings`` [rad] are given; ``start_heading``
+        [rad] imposes the heading at the first waypoint (the walker's current heading).
+        """
+        pts = _check_waypoints(waypoints)
+        n = len(pts)
+        if headings is not None:
+            th = np.asarray(headings, dtype=float)
+            if th.shape != (n,) or not np.all(np.isfinite(th)):
+                raise PathError(f"headings must be {n} finite angles")
+        else:
+            th = _library_headings(pts)
+            if start_heading is not None:
+                th[0] = start_heading
+        if start_heading is not None:
+            th = th.copy()
+            th[0] = start_heading
+        import Clothoids
+
+        pieces = []
+        for k in range(n - 1):
+            curve = Clothoids.ClothoidCurve()
+            curve.build_G1(float(pts[k, 0]), float(pts[k, 1]), float(th[k]),
+                           float(pts[k + 1, 0]), float(pts[k + 1, 1]), float(th[k + 1]))
+            length = float(curve.length())
+            if not (length > 0 and math.isfinite(length)):
+                raise PathError(f"no clothoid joins waypoints {k} and {k + 1}")
+            pieces.append(Piece(float(pts[k, 0]), float(pts[k, 1]), float(th[k]),
+                                float(curve.kappa(0.0)), float(curve.theta_DD(0.0)), length))
+        return cls(pieces, waypoints=pts, **kw)
+
+    @classmethod
+    def from_waypoints(cls, waypoints: ArrayLike, start_heading: float | None = None,
+                       **kw: float) -> "Path":
+        """Two waypoints make a straight segment exactly (unless ``start_heading`` [rad]
+        differs from its direction); more make the G1 clothoid spline."""
+        pts = _check_waypoints(waypoints)
+        if len(pts) == 2:
+            d = pts[1] - pts[0]
+            direction = math.atan2(d[1], d[0])
+            if start_heading is None or abs(float(wrap_angle(start_heading - direction))) < 1e-12:
+                return cls.line(pts[0], pts[1], **kw)
+        return cls.clothoid_spline(pts, start_heading=start_heading, **kw)
+
+    # ---------------------------------------------------------------- evaluation
+    @property
+    def samples(self) -> PathPoint:
+        """The sample arrays (x, y, theta, kappa, dkappa) at :attr:`s_samples`."""
+        return PathPoint(self._x, self._y, self._th, self._k, self._dk)
+
+    @property
+    def s_samples(self) -> FloatArray:
+        return self._s
+
+    def evaluate(self, s: ArrayLike) -> PathPoint:
+        """Path quantities at arc lengths ``s`` [m] (any shape; clamped to [0, L])."""
+        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        i = np.searchsorted(self._s, s, side="right") - 1
+        np.clip(i, 0, self._last, out=i)
+        h = s - self._s[i]
+        k0 = self._k[i]
+        dk = self._dk[i]
+        kappa = k0 + dk * h
+        theta = self._th[i] + h * (k0 + 0.5 * dk * h)
+        mid = self._th[i] + h * (0.5 * k0 + dk * h / 6.0)
+        km = h * (k0 + 0.5 * dk * h)  # heading change over the step
+        chord = h * (1.0 - km * km / 24.0)
+        return PathPoint(self._x[i] + chord * np.cos(mid), self._y[i] + chord * np.sin(mid),
+                         theta, kappa, dk)
+
+    def pose(self, s: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(x_d(s), y_d(s), theta_d(s))`` [m, m, rad]; ``theta_d`` is continuous in s."""
+        p = self.evaluate(s)
+        return p.x, p.y, p.theta
+
+    def curvature(self, s: ArrayLike) -> FloatArray:
+        """``c(s)`` [1/m]."""
+        return self.evaluate(s).kappa
+
+    def curvature_rate(self, s: ArrayLike) -> FloatArray:
+        """``dc/ds(s)`` [1/m^2]."""
+        return self.evaluate(s).dkappa
+
+    def polyline(self, spacing: float | None = None) -> FloatArray:
+        """Points along the path (M x 2) at most ``spacing`` [m] apart (default: samples)."""
+        if spacing is None or spacing >= self.spacing:
+            return np.column_stack([self._x, self._y])
+        n = int(math.ceil(self.length / spacing)) + 1
+        p = self.evaluate(np.linspace(0.0, self.length, n))
+        return np.column_stack([p.x, p.y])
+
+    # ---------------------------------------------------------------- projection
+    def project(self, x: ArrayLike, y: ArrayLike, candidates: int = 16,
+                newton_steps: int = 2) -> Projection:
+        """Closest point of the path to the points ``(x, y)`` [m]: the static Frenet frame.
+
+        Global search, then local refinement: the ``candidates`` nearest samples (k-d
+        tree) each propose their two adjacent chords; the best chord projection is then
+        refined by Newton steps on the exact curve. Near a sharp bend the candidates
+        cover both branches, so the true closest branch is found.
+
+        At the curvature centre of an arc (Fig 2.6, ``1 - c(s) l = 0``) every arc point
+        is equally close: the static frame is then ill-defined and this function returns
+        one of them, so a small move of the walker can make ``s`` jump along the path.
+        That is the singularity of (2.8); controllers use the dynamic frame of (2.10),
+        whose ``s`` is integrated and never jumps.
+        """
+        px = np.asarray(x, dtype=float)
+        py = np.asarray(y, dtype=float)
+        shape = np.broadcast_shapes(px.shape, py.shape)
+        px = np.broadcast_to(px, shape).ravel()
+        py = np.broadcast_to(py, shape).ravel()
+        if not (np.all(np.isfinite(px)) and np.all(np.isfinite(py))):
+            raise ValueError("projection of a non-finite point")
+        k = min(candidates, len(self._s))
+        _, idx = self._tree.query(np.column_stack([px, py]), k=k)
+        idx = np.asarray(idx).reshape(len(px), k)
+        seg = np.concatenate([idx - 1, idx], axis=1)
+        np.clip(seg, 0, self._last, out=seg)
+        dx = px[:, None] - self._x[seg]
+        dy = py[:, None] - self._y[seg]
+        t = np.clip((dx * self._seg_dx[seg] + dy * self._seg_dy[seg]) / self._seg_len2[seg], 0.0, 1.0)
+        ex = dx - t * self._seg_dx[seg]
+        ey = dy - t * self._seg_dy[seg]
+        d2 = ex * ex + ey * ey
+        best = np.argmin(d2, axis=1)
+        rows = np.arange(len(px))
+        bseg = seg[rows, best]
+        s = self._s[bseg] + t[rows, best] * (self._s[bseg + 1] - self._s[bseg])
+        s = self.refine(px, py, s, newton_steps)
+        return self._projection_at(px, py, s, shape)
+
+    def refine(self, x: FloatArray, y: FloatArray, s: FloatArray, steps: int = 2) -> FloatArray:
+        """Newton refinement of closest-point arc lengths ``s`` near a first guess."""
+        for _ in range(steps):
+            p = self.evaluate(s)
+            c, sn = np.cos(p.theta), np.sin(p.theta)
+            ex = x - p.x
+            ey = y - p.y
+            along = ex * c + ey * sn
+            lat = -ex * sn + ey * c
+            denom = 1.0 - p.kappa * lat
+            # Far from the curvature centre use the exact Newton step; near it (or beyond)
+            # fall back to the tangent step, which cannot overshoot wildly.
+            step = np.where(denom > 0.2, along / np.where(denom > 0.2, denom, 1.0), along)
+            step = np.clip(step, -self.spacing, self.spacing)
+            s = np.clip(s + step, 0.0, self.length)
+        return s
+
+    def _projection_at(self, px: FloatArray, py: FloatArray, s: FloatArray,
+                       shape: tuple[int, ...]) -> Projection:
+        p = self.evaluate(s)
+        c, sn = np.cos(p.theta), np.sin(p.theta)
+        ex = px - p.x
+        ey = py - p.y
+        lx = ex * c + ey * sn
+        inside = (s > 0.0) & (s < self.length)
+        lx = np.where(inside, 0.0, lx)
+        l = -ex * sn + ey * c
+        dist = np.hypot(ex, ey)
+        r = lambda a: a.reshape(shape)  # noqa: E731
+        return Projection(r(s), r(l), r(lx), r(dist), r(p.x), r(p.y), r(p.theta), r(p.kappa))
+
+    def __repr__(self) -> str:
+        return f"Path(length={self.length:.3f} m, pieces={len(self.pieces)})"
+
+
+def _check_waypoints(waypoints: ArrayLike) -> FloatArray:
+    try:
+        pts = np.asarray(waypoints, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise PathError(f"waypoints must be a list of [x, y] pairs: {exc}") from None
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise PathError("waypoints must be a list of [x, y] pairs")
+    if len(pts) < 2:
+        raise PathError(f"a path needs at least 2 waypoints, got {len(pts)}")
+    if not np.all(np.isfinite(pts)):
+        raise PathError("waypoints must be finite numbers")
+    gaps = np.hypot(*np.diff(pts, axis=0).T)
+    if np.any(gaps < 1e-6):
+        k = int(np.argmax(gaps < 1e-6))
+        raise PathError(f"waypoints {k} and {k + 1} coincide")
+    return pts
+
+
+def _library_headings(pts: FloatArray) -> FloatArray:
+    """Headings [rad] at the waypoints of the library's G1 clothoid spline."""
+    import Clothoids
+
+    spline = Clothoids.ClothoidList()
+    ok = spline.build_G1([float(v) for v in pts[:, 0]], [float(v) for v in pts[:, 1]])
+    if not ok:
+        raise PathError("the clothoid library could not fit a G1 spline through the waypoints")
+    total = float(spline.length())
+    # Waypoint k lies on the spline; find its arc length in order (closest point in a
+    # range after the previous one, so that self-crossing splines stay unambiguous).
+    th = np.empty(len(pts))
+    th[0] = float(spline.theta(0.0))
+    th[-1] = float(spline.theta(total))
+    s_prev = 0.0
+    for k in range(1, len(pts) - 1):
+        res = spline.closest_point_in_s_range_ISO(float(pts[k, 0]), float(pts[k, 1]), s_prev, total)
+        s_k = float(res[2])
+        th[k] = float(spline.theta(s_k))
+        s_prev = s_k
+    return th

@@ -1,0 +1,67 @@
+"""Writing run outputs: ``metrics.json``, ``log.npz``, ``trajectory.png``, ``errors.png``.
+
+``log.npz`` is columnar and loads in one call: ``np.load("log.npz")`` gives a mapping of
+``(T, B)`` arrays (for several runs, keys are prefixed ``<run>/``).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path as FsPath
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..sim.result import Result
+
+
+def json_ready(value: Any) -> Any:
+    """Plain JSON types; non-finite floats become ``None`` (JSON has no NaN)."""
+    if isinstance(value, dict):
+        return {str(k): json_ready(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [json_ready(v) for v in value]
+    if isinstance(value, (np.bool_, bool)):
+        return bool(value)
+    if isinstance(value, (np.integer, int)):
+        return int(value)
+    if isinstance(value, (np.floating, float)):
+        f = float(value)
+        return f if math.isfinite(f) else None
+    return value
+
+
+def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result]) -> dict[str, FsPath]:
+    """Write the four output files for one run (``runs`` of length 1) or several runs
+    shown side by side (metrics keyed by run name)."""
+    from ..viz.plots import plot_errors, plot_trajectory, save
+
+    out = FsPath(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    names = list(runs)
+    results = [runs[n] for n in names]
+    single = len(results) == 1
+    metrics = results[0].metrics if single else {n: runs[n].metrics for n in names}
+    files = {
+        "metrics": out / "metrics.json",
+        "log": out / "log.npz",
+        "trajectory": out / "trajectory.png",
+        "errors": out / "errors.png",
+    }
+    files["metrics"].write_text(json.dumps(json_ready(metrics), indent=2) + "\n", encoding="utf-8")
+    arrays: dict[str, np.ndarray] = {}
+    for n, r in runs.items():
+        prefix = "" if single else f"{n}/"
+        for k, v in r.log.items():
+            arrays[prefix + k] = v
+    np.savez_compressed(files["log"], **arrays)
+    save(plot_trajectory(results, names), str(files["trajectory"]))
+    save(plot_errors(results, names), str(files["errors"]))
+    return files
+
+
+def load_log(path: str | FsPath) -> dict[str, np.ndarray]:
+    """Load a ``log.npz`` into a dict of arrays."""
+    with np.load(path) as data:
+        return {k: data[k] for k in data.files}

@@ -1,0 +1,214 @@
+"""The fixed-step simulation loop: walker plant + simulated user + controller.
+
+At every step ``k`` (time ``t = k dt``):
+
+1. the static Frenet frame of the true pose is computed (closest point, for metrics and
+   end-of-path detection) and walkers that reached the end or collided stop;
+2. the user perceives the true pose and decides ``(v, omega)``;
+3. the controller observes the pose (truth, or an estimator's) and the measured
+   velocities of the previous step and returns its command; hybrid jumps happen inside
+   its ``step``, so they are evaluated every step;
+4. the command goes through an optional pure actuation delay;
+5. the walker plant integrates one step.
+
+Everything is batch-first: ``pose`` is ``(B, 3)`` and every logged array is ``(T, B)``.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from dataclasses import dataclass
+from typing import Any, Callable, Sequence
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._params import param, validate
+from ..control.approach import DEFAULT_APPROACH_GAIN, TanhApproach
+from ..control.base import Command, Controller, Observation
+from ..geometry.angles import angle_diff
+from ..geometry.path import Path
+from ..models.walkers import Walker
+from .result import Result, compute_metrics
+from .world import World
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, kw_only=True)
+class SimSettings:
+    """Rates and stopping rules of a simulation."""
+
+    dt: float = param(0.007, unit="s", symbol="T_s", source="§3.2 (the FriWalk's 7 ms control period)",
+                      doc="control and integration step", gt=0.0, le=0.1)
+    duration: float = param(60.0, unit="s", symbol="", source="chosen", doc="maximum simulated time",
+                            gt=0.0)
+    actuation_delay: float = param(0.0, unit="s", symbol="Delta tau", source="§5.3 (100 ms in §5.3.2)",
+                                   doc="pure delay between a command and its actuation", ge=0.0, le=5.0)
+    log_every: int = param(1, unit="", symbol="", source="chosen",
+                           doc="log one step in this many (metrics use the logged steps)", ge=1)
+    goal_tolerance: float = param(1.0, unit="m", symbol="", source="chosen",
+                                  doc="distance to the path end that counts as arrival", gt=0.0)
+    stop_at_path_end: bool = param(True, unit="", doc="stop a walker when it reaches the path end")
+    stop_on_collision: bool = param(True, unit="", doc="stop a walker when it collides")
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    @property
+    def steps(self) -> int:
+        return int(math.ceil(self.duration / self.dt - 1e-9))
+
+    @property
+    def delay_steps(self) -> int:
+        return int(round(self.actuation_delay / self.dt))
+
+
+def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controller,
+                     pose: ArrayLike2D, settings: SimSettings | None = None, *,
+                     seed: int | np.random.SeedSequence = 0, world: World | None = None,
+                     monitor_approach_gain: float = DEFAULT_APPROACH_GAIN,
+                     walker_offset: int = 0,
+                     progress: Callable[[float], None] | None = None,
+                     info: dict[str, Any] | None = None) -> Result:
+    """Simulate a batch of walkers on one path.
+
+    Parameters
+    ----------
+    path : Path
+        The path the controller (and a ``follow`` user) follows.
+    walker, user, controller
+        Plant, simulated user and strategy objects.
+    pose : (B, 3) array
+        Initial poses ``[x, y, theta]`` [m, m, rad].
+    settings : SimSettings
+        Step, duration, actuation delay, logging and stop rules.
+    seed : int
+        Root seed; walker ``i`` uses the child stream ``i + walker_offset``.
+    world : World, optional
+        Obstacles for clearance and collisions.
+    monitor_approach_gain : float
+        ``k`` of the approaching angle used for the logged static-frame ``e_theta``.
+    progress : callable, optional
+        Called with the simulated fraction in [0, 1] about a hundred times per run.
+    """
+    settings = settings or SimSettings()
+    pose = np.asarray(pose, dtype=float).reshape(-1, 3)
+    if not np.all(np.isfinite(pose)):
+        raise ValueError("initial poses must be finite")
+    batch = len(pose)
+    dt = settings.dt
+    state = walker.init(pose)
+    monitor = TanhApproach(k=monitor_approach_gain)
+
+    def observe(t: float, st: Any, v: FloatArray, omega: FloatArray) -> Observation:
+        return Observation(t, st.x, st.y, st.theta, v, omega)
+
+    zeros = np.zeros(batch)
+    obs0 = observe(0.0, state, zeros, zeros)
+    user_state = user.init(batch, seed, obs0, walker_offset=walker_offset)
+    ctrl_state = controller.init(batch, obs0)
+    delay: deque[Command] = deque()
+    passive = Command.passive(batch)
+
+    active = np.ones(batch, dtype=bool)
+    completed = np.zeros(batch, dtype=bool)
+    collided = np.zeros(batch, dtype=bool)
+    v_meas = zeros.copy()
+    omega_meas = zeros.copy()
+    log = _Log(settings.steps, settings.log_every, batch)
+    report_every = max(1, settings.steps // 100)
+
+    for k in range(settings.steps):
+        t = k * dt
+        proj = path.project(state.x, state.y)
+        clearance = world.clearance(walker.geometry, state) if world is not None else None
+        if settings.stop_at_path_end:
+            arrived = active & (proj.s >= path.length - 1e-9) & (proj.distance <= settings.goal_tolerance)
+            completed |= arrived
+            active &= ~arrived
+        if clearance is not None:
+            hit = active & (clearance <= 0.0)
+            collided |= hit
+            if settings.stop_on_collision:
+                active &= ~hit
+        if not active.any():
+            break
+
+        obs_true = observe(t, state, v_meas, omega_meas)
+        user_state, intent = user.step(user_state, obs_true, dt)
+        intent = type(intent)(np.where(active, intent.v, 0.0), np.where(active, intent.omega, 0.0))
+        ctrl_state, command = controller.step(ctrl_state, obs_true, dt)
+        applied = command
+        if settings.delay_steps:
+            delay.append(command)
+            applied = delay.popleft() if len(delay) > settings.delay_steps else passive
+        new_state, motion = walker.step(state, intent, applied, dt)
+
+        if log.wants(k):
+            theta_tilde = angle_diff(state.theta, proj.theta_d)
+            row = {
+                "t": np.full(batch, t), "x": state.x, "y": state.y, "theta": state.theta,
+                "v": motion.v, "omega": motion.omega, "s": proj.s, "l_y": proj.l,
+                "distance": proj.distance, "theta_tilde": theta_tilde,
+                "e_theta": angle_diff(theta_tilde, monitor.delta(proj.l)),
+                "authority": command.authority, "active": active.astype(float),
+                "v_user": intent.v, "omega_user": intent.omega,
+            }
+            if clearance is not None:
+                row["clearance"] = clearance
+            for key, val in motion.extras.items():
+                row[key] = val
+            for key, val in command.signals.items():
+                row["ctrl." + key] = val
+            for key, val in applied.actuators.items():
+                row["act." + key] = val
+            log.append(row)
+        state = new_state
+        v_meas, omega_meas = motion.v, motion.omega
+        if progress is not None and k % report_every == 0:
+            progress(k / settings.steps)
+    else:
+        proj = path.project(state.x, state.y)
+        if settings.stop_at_path_end:
+            completed |= active & (proj.s >= path.length - 1e-9) & (proj.distance <= settings.goal_tolerance)
+    if progress is not None:
+        progress(1.0)
+
+    arrays = log.arrays()
+    meta = dict(info or {})
+    meta.setdefault("thresholds", getattr(controller, "plot_thresholds", {}))
+    metrics, per_walker = compute_metrics(arrays, path_length=path.length, dt=dt * settings.log_every,
+                                          completed=completed, collided=collided,
+                                          has_obstacles=world is not None)
+    return Result(log=arrays, metrics=metrics, per_walker=per_walker, path=path, world=world,
+                  settings=settings, info=meta)
+
+
+ArrayLike2D = Sequence[Sequence[float]] | NDArray[np.float64]
+
+
+class _Log:
+    """Preallocated (T, B) columns filled row by row."""
+
+    def __init__(self, steps: int, every: int, batch: int) -> None:
+        self.every = every
+        self.capacity = steps // every + 1
+        self.batch = batch
+        self.cols: dict[str, FloatArray] = {}
+        self.n = 0
+
+    def wants(self, k: int) -> bool:
+        return k % self.every == 0
+
+    def append(self, row: dict[str, FloatArray]) -> None:
+        for key, val in row.items():
+            col = self.cols.get(key)
+            if col is None:
+                col = self.cols[key] = np.full((self.capacity, self.batch), np.nan)
+            col[self.n] = val
+        self.n += 1
+
+    def arrays(self) -> dict[str, FloatArray]:
+        return {k: v[: self.n] for k, v in self.cols.items()}

@@ -1,0 +1,372 @@
+"""Scenario files: TOML validated against the parameter dataclasses.
+
+A scenario has the sections ``[sim]``, ``[path]``, ``[vehicle]``, ``[user]`` (with
+``[user.speed]``), ``[controller]`` and optionally ``[map]``. The accepted keys of each
+parameter group are generated from the frozen dataclass that holds its defaults
+(:func:`sharewalk._params.param`), with a unit suffix: ``_s``, ``_m``, ``_mps``,
+``_radps``, ``_hz``, ``_a``, and ``_deg`` for angles (degrees only at this edge). So a
+default lives in one place and the file schema cannot drift from the code.
+
+Errors name the file, the key path (``controller.kappa``) and what was expected, and
+all problems of a file are reported at once.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tomllib
+import typing
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path as FsPath
+from typing import Any, Callable, Literal
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
+
+from .._params import ParameterError
+from ..control.approach import DEFAULT_APPROACH_GAIN
+from ..control.laws import AttitudeLaw, AttitudeLawParams, SoetantoLaw, SoetantoParams
+from ..control.strategies import UserOnly, UserOnlyParams
+from ..geometry.path import Path, PathError
+from ..models.walkers import WALKERS, Walker, WalkerGeometry
+from ..users.speed import SPEED_PROFILES
+from ..users.steering import STEERING_BEHAVIOURS
+from ..users.user import SimulatedUser
+from .loop import SimSettings, simulate_walkers
+from .result import Result
+from .world import World
+
+Loc = tuple[str | int, ...]
+
+#: Config-key suffix for each SI unit of a parameter field.
+UNIT_SUFFIX = {"s": "_s", "m": "_m", "m/s": "_mps", "rad": "_deg", "rad/s": "_radps",
+               "Hz": "_hz", "A": "_a"}
+
+
+class ScenarioError(ValueError):
+    """Invalid scenario: ``problems`` lists ``(key path, what was expected)``."""
+
+    def __init__(self, problems: list[tuple[str, str]], source: str | None = None) -> None:
+        self.problems = problems
+        self.source = source
+        where = f"{source}: " if source else ""
+        super().__init__("\n".join(f"{where}{key}: {msg}" if key else f"{where}{msg}"
+                                   for key, msg in problems))
+
+
+# ---------------------------------------------------------------- parameter groups
+def config_key(f: dataclasses.Field) -> str:
+    return f.name + UNIT_SUFFIX.get(f.metadata.get("unit", ""), "")
+
+
+def _is_angle(f: dataclasses.Field) -> bool:
+    return f.metadata.get("unit") == "rad"
+
+
+@lru_cache(maxsize=None)
+def config_model(cls: type) -> type[BaseModel]:
+    """Pydantic model of the config keys of a parameter dataclass (cached)."""
+    hints = typing.get_type_hints(cls)
+    fields: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        meta = f.metadata
+        scale = math.degrees(1.0) if _is_angle(f) else 1.0
+        bounds = {}
+        for b in ("gt", "ge", "lt", "le"):
+            if meta.get(b) is not None:
+                bounds[b] = meta[b] * scale
+        typ = _config_type(hints[f.name])
+        if meta.get("choices"):
+            typ = Literal[tuple(meta["choices"])]  # type: ignore[misc]
+        default = f.default
+        if _is_angle(f) and default is not None:
+            default = math.degrees(default)
+        desc = " ".join(x for x in (meta.get("doc", ""), meta.get("source", "")) if x)
+        fields[config_key(f)] = (typ, Field(default, description=desc, **bounds))
+    return create_model(f"{cls.__name__}Config", __config__=ConfigDict(extra="forbid", strict=True),
+                        **fields)
+
+
+def _config_type(typ: Any) -> Any:
+    """TOML has arrays, not tuples: accept lists where the dataclass stores tuples."""
+    if typing.get_origin(typ) is tuple:
+        args = [a for a in typing.get_args(typ) if a is not Ellipsis]
+        inner = _config_type(args[0]) if len(set(args)) == 1 else Any
+        return list[inner]  # type: ignore[valid-type]
+    return typ
+
+
+def build_params(cls: type, data: dict[str, Any], loc: Loc, problems: list[tuple[str, str]],
+                 **fixed: Any) -> Any:
+    """Validate ``data`` (config keys) and build ``cls``; record problems at ``loc``."""
+    try:
+        model = config_model(cls).model_validate(data)
+    except ValidationError as exc:
+        problems.extend(_pydantic_problems(exc, loc))
+        return None
+    kwargs: dict[str, Any] = dict(fixed)
+    keys = {}
+    for f in dataclasses.fields(cls):
+        key = config_key(f)
+        keys[f.name] = key
+        val = getattr(model, key)
+        if _is_angle(f):
+            val = math.radians(val)
+        elif isinstance(val, list):
+            val = tuple(tuple(v) if isinstance(v, list) else v for v in val)
+        kwargs[f.name] = val
+    try:
+        return cls(**kwargs)
+    except ParameterError as exc:
+        problems.append((_dotted(loc + (keys.get(exc.field, exc.field),)), exc.message))
+        return None
+
+
+def _dotted(loc: Loc) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _pydantic_problems(exc: ValidationError, loc: Loc) -> list[tuple[str, str]]:
+    out = []
+    for err in exc.errors(include_url=False):
+        where = _dotted(loc + tuple(err["loc"]))
+        msg = err["msg"]
+        if err["type"] == "extra_forbidden":
+            msg = "unknown key"
+        elif "input" in err and err["type"] not in ("missing",):
+            msg += f" (got {err['input']!r})"
+        out.append((where, msg))
+    return out
+
+
+def _select(data: dict[str, Any], key: str, registry: dict[str, Any], loc: Loc,
+            problems: list[tuple[str, str]], default: str | None = None) -> str | None:
+    """Pop the selector ``key`` (e.g. ``strategy``) and check it names a registry entry."""
+    name = data.pop(key, default)
+    if name is None:
+        problems.append((_dotted(loc + (key,)), f"missing; expected one of {sorted(registry)}"))
+        return None
+    if not isinstance(name, str) or name not in registry:
+        problems.append((_dotted(loc + (key,)), f"expected one of {sorted(registry)}, got {name!r}"))
+        return None
+    return name
+
+
+# ---------------------------------------------------------------- strategies
+StrategyFactory = Callable[[Path, dict[str, Any], Loc, list[tuple[str, str]]], Any]
+
+
+def _strategy_none(path: Path, data: dict[str, Any], loc: Loc, problems: list) -> Any:
+    params = build_params(UserOnlyParams, data, loc, problems)
+    return None if params is None else UserOnly(path, params)
+
+
+_LAWS = {"attitude": (AttitudeLaw, AttitudeLawParams), "soetanto": (SoetantoLaw, SoetantoParams)}
+
+
+def _strategy_path_following(path: Path, data: dict[str, Any], loc: Loc, problems: list) -> Any:
+    law = _select(data, "law", _LAWS, loc, problems, default="attitude")
+    if law is None:
+        return None
+    cls, params_cls = _LAWS[law]
+    params = build_params(params_cls, data, loc, problems)
+    return None if params is None else cls(path, params)
+
+
+#: Strategy name -> factory(path, controller table without ``strategy``, loc, problems).
+#: Issue-level strategies register themselves here.
+STRATEGIES: dict[str, StrategyFactory] = {
+    "none": _strategy_none,
+    "path_following": _strategy_path_following,
+}
+
+
+# ---------------------------------------------------------------- scenario
+@dataclass(frozen=True)
+class Scenario:
+    """A validated scenario: the objects to simulate and how."""
+
+    path: Path
+    walker: Walker
+    user: SimulatedUser
+    controller: Any
+    strategy: str
+    pose: tuple[float, float, float]
+    settings: SimSettings
+    seed: int
+    batch: int
+    world: World | None
+    monitor_approach_gain: float
+    source: str | None = None
+    raw: dict[str, Any] = dataclasses.field(default_factory=dict)
+
+    def replace(self, **changes: Any) -> "Scenario":
+        return dataclasses.replace(self, **changes)
+
+
+_SECTIONS = ("sim", "path", "vehicle", "user", "controller", "map")
+
+
+def _section(data: dict[str, Any], name: str, problems: list, required: bool = True) -> dict[str, Any]:
+    sec = data.get(name)
+    if sec is None:
+        if required:
+            problems.append((name, "missing section"))
+        return {}
+    if not isinstance(sec, dict):
+        problems.append((name, f"expected a table, got {type(sec).__name__}"))
+        return {}
+    return dict(sec)
+
+
+def _int_key(sec: dict[str, Any], key: str, loc: str, default: int, minimum: int,
+             problems: list) -> int:
+    val = sec.pop(key, default)
+    if isinstance(val, bool) or not isinstance(val, int) or val < minimum:
+        problems.append((f"{loc}.{key}", f"expected an integer >= {minimum}, got {val!r}"))
+        return default
+    return val
+
+
+def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
+    """Validate a scenario given as a dict (the parsed TOML) and build its objects."""
+    problems: list[tuple[str, str]] = []
+    if not isinstance(data, dict):
+        raise ScenarioError([("", "a scenario must be a table")], source)
+    for key in data:
+        if key not in _SECTIONS:
+            problems.append((key, f"unknown section; expected one of {list(_SECTIONS)}"))
+
+    # [sim]
+    sim = _section(data, "sim", problems, required=False)
+    seed = _int_key(sim, "seed", "sim", 0, 0, problems)
+    batch = _int_key(sim, "batch", "sim", 1, 1, problems)
+    settings = build_params(SimSettings, sim, ("sim",), problems) or SimSettings()
+
+    # [path]
+    path = None
+    sec = _section(data, "path", problems)
+    path_model = create_model("PathConfig", __config__=ConfigDict(extra="forbid", strict=True),
+                              waypoints=(list[list[float]], ...),
+                              start_heading_deg=(float | None, None),
+                              spacing_m=(float, Field(0.02, gt=0.0, le=1.0)))
+    try:
+        pc = path_model.model_validate(sec)
+        try:
+            heading = None if pc.start_heading_deg is None else math.radians(pc.start_heading_deg)
+            path = Path.from_waypoints(pc.waypoints, start_heading=heading, spacing=pc.spacing_m)
+        except PathError as exc:
+            problems.append(("path.waypoints", str(exc)))
+    except ValidationError as exc:
+        problems.extend(_pydantic_problems(exc, ("path",)))
+
+    # [vehicle]
+    sec = _section(data, "vehicle", problems)
+    model_name = _select(sec, "model", WALKERS, ("vehicle",), problems)
+    pose_raw = sec.pop("pose", None)
+    pose = (0.0, 0.0, 0.0)
+    if pose_raw is None:
+        problems.append(("vehicle.pose", "missing; expected [x_m, y_m, theta_deg]"))
+    elif (not isinstance(pose_raw, list) or len(pose_raw) != 3
+          or not all(isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+                     for v in pose_raw)):
+        problems.append(("vehicle.pose", f"expected [x_m, y_m, theta_deg], three finite numbers, got {pose_raw!r}"))
+    else:
+        pose = (float(pose_raw[0]), float(pose_raw[1]), math.radians(pose_raw[2]))
+    geometry = build_params(WalkerGeometry, sec, ("vehicle",), problems)
+    walker = WALKERS[model_name](geometry) if (model_name and geometry) else None
+
+    # [user] and [user.speed]
+    sec = _section(data, "user", problems)
+    speed_sec = sec.pop("speed", {"profile": "constant"})
+    if not isinstance(speed_sec, dict):
+        problems.append(("user.speed", "expected a table"))
+        speed_sec = {"profile": "constant"}
+    speed_sec = dict(speed_sec)
+    behaviour = _select(sec, "model", STEERING_BEHAVIOURS, ("user",), problems)
+    steering = build_params(STEERING_BEHAVIOURS[behaviour], sec, ("user",), problems) if behaviour else None
+    profile = _select(speed_sec, "profile", SPEED_PROFILES, ("user", "speed"), problems, default="constant")
+    speed = build_params(SPEED_PROFILES[profile], speed_sec, ("user", "speed"), problems) if profile else None
+
+    # [map]
+    world = None
+    sec = _section(data, "map", problems, required=False)
+    if sec:
+        map_model = create_model("MapConfig", __config__=ConfigDict(extra="forbid", strict=True),
+                                 obstacles=(list[list[list[float]]], Field(default_factory=list)))
+        try:
+            mc = map_model.model_validate(sec)
+            if mc.obstacles:
+                try:
+                    world = World(mc.obstacles)
+                except ValueError as exc:
+                    problems.append(("map.obstacles", str(exc)))
+        except ValidationError as exc:
+            problems.extend(_pydantic_problems(exc, ("map",)))
+
+    # [controller]
+    sec = _section(data, "controller", problems)
+    strategy = _select(sec, "strategy", STRATEGIES, ("controller",), problems)
+    controller = None
+    if strategy and path is not None:
+        controller = STRATEGIES[strategy](path, sec, ("controller",), problems)
+    if controller is not None and walker is not None:
+        problems.extend(_compatibility(strategy or "", controller, walker))
+
+    if problems:
+        raise ScenarioError(problems, source)
+    assert path is not None and walker is not None and steering is not None and speed is not None
+    approach = getattr(getattr(controller, "params", None), "approach_gain", DEFAULT_APPROACH_GAIN)
+    return Scenario(path=path, walker=walker, user=SimulatedUser(path, speed, steering),
+                    controller=controller, strategy=strategy or "", pose=pose, settings=settings,
+                    seed=seed, batch=batch, world=world, monitor_approach_gain=approach,
+                    source=source, raw=data)
+
+
+def _compatibility(strategy: str, controller: Any, walker: Walker) -> list[tuple[str, str]]:
+    out = []
+    if getattr(controller, "imposes_omega", False) and not walker.imposes_omega:
+        out.append(("controller.strategy", f"'{strategy}' imposes an angular velocity, which "
+                    f"vehicle.model '{walker.name}' cannot do; expected a vehicle among "
+                    f"{sorted(n for n, c in WALKERS.items() if c.imposes_omega)}"))
+    missing = [a for a in getattr(controller, "actuators", ()) if a not in walker.actuators]
+    if missing:
+        out.append(("controller.strategy", f"'{strategy}' drives {missing}, which vehicle.model "
+                    f"'{walker.name}' does not have"))
+    return out
+
+
+def load_scenario(path: str | FsPath) -> Scenario:
+    """Read and validate a scenario TOML file (:class:`ScenarioError` if invalid)."""
+    p = FsPath(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError([("", f"cannot read the file: {exc.strerror or exc}")], str(p)) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError([("", f"invalid TOML: {exc}")], str(p)) from None
+    return parse_scenario(data, source=str(p))
+
+
+def simulate(scenario: Scenario, *, seed: int | None = None, batch: int | None = None,
+             progress: Callable[[float], None] | None = None) -> Result:
+    """Run a scenario; ``seed`` and ``batch`` override the file's ``[sim]`` values."""
+    b = scenario.batch if batch is None else int(batch)
+    pose = np.tile(np.asarray(scenario.pose, dtype=float), (b, 1))
+    info = {"strategy": scenario.strategy, "vehicle": scenario.walker.name,
+            "source": scenario.source}
+    return simulate_walkers(scenario.path, scenario.walker, scenario.user, scenario.controller,
+                            pose, scenario.settings,
+                            seed=scenario.seed if seed is None else int(seed),
+                            world=scenario.world, monitor_approach_gain=scenario.monitor_approach_gain,
+                            progress=progress, info=info)

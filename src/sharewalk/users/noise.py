@@ -1,0 +1,46 @@
+"""Per-walker random streams for batched simulations.
+
+Every simulated walker draws from its own generator, spawned from the scenario seed
+(``SeedSequence(seed).spawn(B)``), so walker ``i`` of a batch behaves exactly as a single
+run with the same child seed: a batch of N equals N single runs. Draws are made in
+blocks so that a batch of 10 000 walkers costs one generator call per walker every
+``block`` steps, not per step.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+def walker_seeds(seed: int | np.random.SeedSequence, batch: int,
+                 offset: int = 0) -> list[np.random.SeedSequence]:
+    """Child seed sequences of walkers ``offset .. offset + batch - 1``."""
+    root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+    return [np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key + (offset + i,))
+            for i in range(batch)]
+
+
+class NormalStream:
+    """Standard normal draws of shape ``(B,)`` per call, one independent stream per walker."""
+
+    def __init__(self, seeds: list[np.random.SeedSequence], block: int = 512) -> None:
+        self._gens = [np.random.default_rng(s) for s in seeds]
+        self._block = int(block)
+        self._buf = np.empty((len(seeds), 0))
+        self._pos = 0
+
+    def __len__(self) -> int:
+        return len(self._gens)
+
+    def next(self) -> NDArray[np.float64]:
+        if self._pos >= self._buf.shape[1]:
+            self._buf = np.stack([g.standard_normal(self._block) for g in self._gens])
+            self._pos = 0
+        out = self._buf[:, self._pos]
+        self._pos += 1
+        return out
+
+    def uniform(self, low: float, high: float) -> NDArray[np.float64]:
+        """One uniform draw per walker (for parameters drawn once at the start)."""
+        return np.array([g.uniform(low, high) for g in self._gens])

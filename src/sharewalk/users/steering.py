@@ -1,0 +1,99 @@
+"""Steering behaviours of simulated users: the angular velocity they apply while they
+hold the authority. ``init(batch, noise, observation)`` / ``step(state, observation, v,
+dt, noise) -> (state, omega)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._params import param, validate
+from ..control.approach import DEFAULT_APPROACH_GAIN
+from ..control.base import Observation
+from ..control.laws import AttitudeLaw, AttitudeLawParams
+from ..geometry.path import Path
+from .noise import NormalStream
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, kw_only=True)
+class StraightSteering:
+    """``"straight"``: the user never turns (``omega = 0``)."""
+
+    def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> None:
+        return None
+
+    def step(self, state: None, obs: Observation, dt: float,
+             noise: NormalStream) -> tuple[None, FloatArray]:
+        return None, np.zeros_like(obs.x)
+
+
+@dataclass(frozen=True, kw_only=True)
+class DriftSteering:
+    """``"drift"``: low-pass filtered white noise on ``omega`` (§5.3.2), a random walk of
+    the heading.
+
+    ``omega`` is an Ornstein-Uhlenbeck process with mean ``bias``, stationary standard
+    deviation ``sigma`` and correlation time ``tau`` (white noise through a first-order
+    low-pass filter), discretized exactly:
+    ``omega+ = bias + a (omega - bias) + sigma sqrt(1 - a^2) n`` with ``a = exp(-dt/tau)``.
+    The thesis gives no values (slip 11): ``sigma = 0.25 rad/s`` and ``tau = 0.5 s`` make
+    the heading wander by about 30 degrees within 3 s, a clearly drifting walker that a
+    braking guidance with 5/40 degree thresholds has to correct every few seconds.
+    """
+
+    sigma: float = param(0.25, unit="rad/s", symbol="sigma_omega", source="chosen (§5.3.2)",
+                         doc="stationary std of the angular velocity", ge=0.0)
+    tau: float = param(0.5, unit="s", symbol="tau", source="chosen (§5.3.2)",
+                       doc="correlation time of the low-pass filter", gt=0.0)
+    bias: float = param(0.0, unit="rad/s", symbol="", source="chosen",
+                        doc="mean angular velocity (a user who keeps veering)")
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> FloatArray:
+        return np.full(batch, self.bias)
+
+    def step(self, state: FloatArray, obs: Observation, dt: float,
+             noise: NormalStream) -> tuple[FloatArray, FloatArray]:
+        a = math.exp(-dt / self.tau)
+        omega = self.bias + a * (state - self.bias) + self.sigma * math.sqrt(1.0 - a * a) * noise.next()
+        return omega, omega
+
+
+@dataclass(frozen=True, kw_only=True)
+class FollowSteering:
+    """``"follow"``: the user steers as the attitude law (6.2) would, with their own gains
+    (a person corrects more gently than the robot: ``kappa = 1`` by default)."""
+
+    kappa: float = param(1.0, unit="1/m", symbol="kappa", source="(6.2)", doc="user's attitude gain", gt=0.0)
+    kappa_x: float = param(1.0, unit="1/m", symbol="kappa_x", source="(4.7)", doc="frame gain", gt=0.0)
+    approach_gain: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10)",
+                                 doc="user's approach gain", gt=0.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+    def _law(self, path: Path) -> AttitudeLaw:
+        return AttitudeLaw(path, AttitudeLawParams(kappa=self.kappa, kappa_x=self.kappa_x,
+                                                   approach_gain=self.approach_gain))
+
+    def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> Any:
+        law = self._law(path)
+        return (law, law.init(batch, obs))
+
+    def step(self, state: Any, obs: Observation, dt: float,
+             noise: NormalStream) -> tuple[Any, FloatArray]:
+        law, law_state = state
+        law_state, cmd = law.step(law_state, obs, dt)
+        return (law, law_state), cmd.omega
+
+
+STEERING_BEHAVIOURS = {"straight": StraightSteering, "drift": DriftSteering, "follow": FollowSteering}

@@ -1,0 +1,40 @@
+"""A simulated user: a speed profile plus a steering behaviour, seeded per walker."""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from ..control.base import Observation
+from ..geometry.path import Path
+from ..models.walkers import UserIntent
+from .noise import NormalStream, walker_seeds
+
+
+class UserState(NamedTuple):
+    speed: Any
+    steering: Any
+    noise: NormalStream
+
+
+class SimulatedUser:
+    """``init(batch, seed, observation)`` / ``step(state, observation, dt) -> (state,
+    UserIntent)``. The observation is the true pose (what the person perceives)."""
+
+    def __init__(self, path: Path, speed: Any, steering: Any) -> None:
+        self.path = path
+        self.speed = speed
+        self.steering = steering
+
+    def init(self, batch: int, seed: int | np.random.SeedSequence = 0,
+             observation: Observation | None = None, walker_offset: int = 0) -> UserState:
+        noise = NormalStream(walker_seeds(seed, batch, walker_offset))
+        return UserState(self.speed.init(batch),
+                         self.steering.init(batch, self.path, noise, observation), noise)
+
+    def step(self, state: UserState, obs: Observation, dt: float) -> tuple[UserState, UserIntent]:
+        batch = len(obs.x)
+        speed_state, v = self.speed.step(state.speed, obs.t, dt, batch)
+        steer_state, omega = self.steering.step(state.steering, obs, dt, state.noise)
+        return UserState(speed_state, steer_state, state.noise), UserIntent(v, omega)

@@ -1,0 +1,107 @@
+"""Trajectory and error figures of one or several results (side by side)."""
+
+from __future__ import annotations
+
+from typing import Sequence
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+from matplotlib.collections import LineCollection  # noqa: E402
+from matplotlib.figure import Figure  # noqa: E402
+
+from ..sim.result import Result  # noqa: E402
+
+USER_COLOUR = "tab:blue"
+ROBOT_COLOUR = "tab:red"
+
+
+def _labelled(results: Result | Sequence[Result], labels: Sequence[str] | None):
+    rs = [results] if isinstance(results, Result) else list(results)
+    if labels is None:
+        labels = [r.info.get("strategy", f"run {i}") for i, r in enumerate(rs)]
+    return rs, list(labels)
+
+
+def plot_trajectory(results: Result | Sequence[Result], labels: Sequence[str] | None = None,
+                    walkers: int = 5) -> Figure:
+    """Path, obstacles and trajectories coloured by who holds the authority (blue: the
+    user, red: the robot), one panel per result."""
+    rs, labels = _labelled(results, labels)
+    fig, axes = plt.subplots(1, len(rs), figsize=(6.0 * len(rs), 5.0), squeeze=False)
+    for ax, r, label in zip(axes[0], rs, labels):
+        pl = r.path.polyline()
+        ax.plot(pl[:, 0], pl[:, 1], "k--", lw=1.0, label="path")
+        if r.path.waypoints is not None:
+            ax.plot(r.path.waypoints[:, 0], r.path.waypoints[:, 1], "ko", ms=3)
+        if r.world is not None:
+            for poly in r.world.polygons:
+                xs, ys = poly.exterior.xy
+                ax.fill(xs, ys, color="0.6", alpha=0.8, lw=0)
+        for i in range(min(r.batch, walkers)):
+            w = r.walker(i)
+            if len(w["x"]) < 2:
+                continue
+            pts = np.column_stack([w["x"], w["y"]])
+            segs = np.stack([pts[:-1], pts[1:]], axis=1)
+            colours = np.where(w["authority"][:-1, None] > 0, np.array([[0.84, 0.15, 0.16]]),
+                               np.array([[0.12, 0.47, 0.71]]))
+            ax.add_collection(LineCollection(segs, colors=colours, lw=1.6))
+            ax.plot(w["x"][0], w["y"][0], "g^", ms=7)
+        ax.plot([], [], color=USER_COLOUR, lw=2, label="user in control")
+        ax.plot([], [], color=ROBOT_COLOUR, lw=2, label="robot in control")
+        m = r.metrics
+        ax.set_title(f"{label}: mean |l| = {m['mean_abs_lateral_error_m']:.3f} m, "
+                     f"robot {100 * m['robot_authority_fraction']:.0f}%", fontsize=10)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_aspect("equal", adjustable="datalim")
+        ax.autoscale_view()
+        ax.grid(alpha=0.3)
+        ax.legend(loc="best", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def plot_errors(results: Result | Sequence[Result], labels: Sequence[str] | None = None,
+                walker: int = 0) -> Figure:
+    """``e_theta`` [deg] and ``l_y`` [m] against time, with the strategy's thresholds
+    (hysteresis ``theta_q1``, ``theta_q2``...) drawn as horizontal lines."""
+    rs, labels = _labelled(results, labels)
+    fig, axes = plt.subplots(2, len(rs), figsize=(6.0 * len(rs), 5.5), squeeze=False, sharex="col")
+    for col, (r, label) in enumerate(zip(rs, labels)):
+        w = r.walker(walker)
+        t = w["t"]
+        e = w.get("ctrl.e_theta", w["e_theta"])
+        ly = w.get("ctrl.l_y", w["l_y"])
+        ax = axes[0, col]
+        ax.plot(t, np.degrees(e), color="k", lw=1.0, label="e_theta")
+        robot = w["authority"] > 0
+        if robot.any():
+            ax.fill_between(t, 0, 1, where=robot, transform=ax.get_xaxis_transform(),
+                            color=ROBOT_COLOUR, alpha=0.12, lw=0, label="robot in control")
+        for name, value in r.info.get("thresholds", {}).items():
+            for sign in (1, -1):
+                ax.axhline(sign * np.degrees(value), ls=":", lw=1.0, color="tab:purple")
+            ax.text(t[0] if len(t) else 0, np.degrees(value), f" {name}", color="tab:purple",
+                    fontsize=8, va="bottom")
+        ax.set_ylabel("e_theta [deg]")
+        ax.set_title(label, fontsize=10)
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+        ax = axes[1, col]
+        ax.plot(t, ly, color="tab:green", lw=1.0, label="l_y (dynamic frame)")
+        ax.plot(t, w["l_y"], color="0.5", lw=0.8, ls="--", label="l (closest point)")
+        ax.set_ylabel("l_y [m]")
+        ax.set_xlabel("t [s]")
+        ax.grid(alpha=0.3)
+        ax.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    return fig
+
+
+def save(fig: Figure, path: str) -> None:
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
