@@ -294,7 +294,7 @@ class Path:
         """Path quantities at arc lengths ``s`` [m] (any shape; clamped to [0, L])."""
         s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
         i = np.searchsorted(self._s, s, side="right") - 1
-        np.clip(i, 0, self._last, out=i)
+        i = np.minimum(i, self._last)
         h = s - self._s[i]
         k0 = self._k[i]
         dk = self._dk[i]

@@ -1,0 +1,29 @@
+"""Small closed-loop drivers shared by the tests (no simulator involved)."""
+
+import numpy as np
+
+from sharewalk.control import Observation
+from sharewalk.models import unicycle_step
+
+
+def closed_loop(law, path, pose, v_of_t, t_end, dt=0.007, state=None):
+    """Integrate the unicycle under ``law`` with the user's speed ``v_of_t``.
+
+    Returns a dict of (T,) arrays: t, x, y, theta, v, omega and the law's signals.
+    """
+    x, y, th = (np.array([float(c)]) for c in pose)
+    obs = Observation(0.0, x, y, th, np.array([v_of_t(0.0)]), np.zeros(1))
+    state = law.init(1, obs) if state is None else state
+    rows = []
+    for k in range(int(round(t_end / dt))):
+        t = k * dt
+        v = np.array([v_of_t(t)])
+        obs = Observation(t, x, y, th, v, np.zeros(1))
+        state, cmd = law.step(state, obs, dt)
+        row = {"t": t, "x": x[0], "y": y[0], "theta": th[0], "v": v[0], "omega": cmd.omega[0]}
+        row.update({k2: float(v2[0]) for k2, v2 in cmd.signals.items()})
+        rows.append(row)
+        x, y, th = unicycle_step(x, y, th, v, cmd.omega, dt)
+    out = {k: np.array([r[k] for r in rows]) for k in rows[0]}
+    out["final"] = (x, y, th, state)
+    return out
