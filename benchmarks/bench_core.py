@@ -54,7 +54,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path as FsPath
 from typing import Any, Callable
 
@@ -162,11 +162,23 @@ def timer_overhead_ns(n: int = 20_000) -> float:
     return float(np.median(d))
 
 
+def cpu_model() -> str:
+    """CPU model name (from /proc/cpuinfo on Linux, else ``platform.processor()``)."""
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown"
+
+
 def machine_info() -> dict[str, Any]:
     return {
         "platform": platform.platform(),
         "machine": platform.machine(),
-        "processor": platform.processor() or "unknown",
+        "processor": cpu_model(),
         "python": platform.python_version(),
         "numpy": np.__version__,
         "sharewalk": sharewalk_version,
@@ -208,7 +220,7 @@ def bench_law_single(key: str, label: str, law: Any, cfg: Config,
                      target: float | None) -> Figure:
     st = _ns_stats(time_law_steps(law, 1, cfg.step_calls_b1, cfg.step_warmup_b1))
     return Figure(key, label, st["median_us"], "us", target, "max" if target else None,
-                  detail=f"median; p90 {st['p90_us']:.1f} us, p99 {st['p99_us']:.1f} us, "
+                  detail=f"p90 {st['p90_us']:.1f} us, p99 {st['p99_us']:.1f} us; "
                          f"{st['n']} steps",
                   stats=st)
 
@@ -219,8 +231,8 @@ def bench_law_batch(key: str, label: str, law: Any, cfg: Config,
     rate = cfg.batch / (st["median_us"] * 1e-6)
     st.update(batch=cfg.batch, walker_steps_per_s=rate)
     return Figure(key, label, rate, "walker-steps/s", target, "min" if target else None,
-                  detail=f"median call {st['median_us'] / 1e3:.3f} ms "
-                         f"(p90 {st['p90_us'] / 1e3:.3f} ms), {st['n']} calls",
+                  detail=f"call median {st['median_us'] / 1e3:.3f} ms, "
+                         f"p90 {st['p90_us'] / 1e3:.3f} ms; {st['n']} calls",
                   stats=st)
 
 
@@ -249,9 +261,9 @@ def bench_sim(key: str, label: str, path: Path, batch: int, duration: float,
           "wall_s": walls, "median_wall_s": wall, "steps_per_s": steps_per_s,
           "walker_steps_per_s": steps_per_s * batch, "realtime_factor": steps * DT / wall}
     return Figure(key, label, steps_per_s, "steps/s",
-                  detail=f"{_fmt(steps_per_s * batch)} walker-steps/s; {steps} steps "
-                         f"({steps * DT:.1f} s simulated) in {wall:.2f} s, "
-                         f"{st['realtime_factor']:.1f}x real time, median of {repeats}",
+                  detail=f"{_fmt(steps_per_s * batch)} walker-steps/s, "
+                         f"{st['realtime_factor']:.1f}x real time; {steps} steps in "
+                         f"{wall:.2f} s (median of {repeats})",
                   stats=st)
 
 
@@ -281,9 +293,9 @@ def bench_demo(repeats: int) -> Figure:
             if missing:
                 raise RuntimeError(f"sharewalk demo did not write {missing}")
     wall = float(np.median(walls))
-    return Figure("demo", "`sharewalk demo` end to end (subprocess)", wall, "s",
+    return Figure("demo", "sharewalk demo (subprocess, median)", wall, "s",
                   TARGET_DEMO_S, "max",
-                  detail=f"median of {repeats}: " + ", ".join(f"{w:.2f}" for w in walls) + " s",
+                  detail="runs " + ", ".join(f"{w:.2f}" for w in walls) + " s",
                   stats={"command": " ".join(cmd) + " demo --out <tmp>", "repeats": repeats,
                          "wall_s": walls, "median_wall_s": wall})
 
@@ -294,22 +306,22 @@ def run_all(cfg: Config, status: Callable[[str], None]) -> list[Figure]:
     figures: list[Figure] = []
     steps: list[tuple[str, Callable[[], Figure]]] = [
         ("attitude law, batch 1", lambda: bench_law_single(
-            "attitude_b1", "Attitude law (6.2) step + frame, batch 1", AttitudeLaw(path), cfg,
+            "attitude_b1", "attitude law (6.2), B=1 (median)", AttitudeLaw(path), cfg,
             TARGET_STEP_MEDIAN_US)),
         (f"attitude law, batch {b}", lambda: bench_law_batch(
-            "attitude_b10k", f"Attitude law (6.2) step + frame, batch {b}", AttitudeLaw(path), cfg,
+            "attitude_b10k", f"attitude law (6.2), B={b}", AttitudeLaw(path), cfg,
             TARGET_BATCH_RATE)),
         ("Soetanto law, batch 1", lambda: bench_law_single(
-            "soetanto_b1", "Soetanto law (2.12) step + frame, batch 1", SoetantoLaw(path), cfg,
+            "soetanto_b1", "Soetanto law (2.12), B=1 (median)", SoetantoLaw(path), cfg,
             None)),
         (f"Soetanto law, batch {b}", lambda: bench_law_batch(
-            "soetanto_b10k", f"Soetanto law (2.12) step + frame, batch {b}", SoetantoLaw(path),
+            "soetanto_b10k", f"Soetanto law (2.12), B={b}", SoetantoLaw(path),
             cfg, None)),
         ("simulation loop, batch 1", lambda: bench_sim(
-            "sim_b1", "simulate_walkers, batch 1", path, 1, cfg.sim_duration_b1,
+            "sim_b1", "simulate_walkers, B=1", path, 1, cfg.sim_duration_b1,
             cfg.sim_repeats_b1)),
         ("simulation loop, batch 1,000", lambda: bench_sim(
-            "sim_b1000", "simulate_walkers, batch 1,000", path, 1000, cfg.sim_duration_b1000,
+            "sim_b1000", "simulate_walkers, B=1,000", path, 1000, cfg.sim_duration_b1000,
             cfg.sim_repeats_b1000)),
         ("sharewalk demo", lambda: bench_demo(cfg.demo_repeats)),
     ]
@@ -326,8 +338,11 @@ def render(figures: list[Figure], info: dict[str, Any], mode: str, overhead_ns: 
     from rich.table import Table
 
     console = Console(stderr=to_stderr, highlight=False)
+    if not console.is_terminal:  # piped or redirected: do not wrap at rich's 80 columns
+        console.width = 160
     console.print(f"[bold]sharewalk {info['sharewalk']} core benchmarks[/] ({mode})")
-    console.print(f"platform {info['platform']} ({info['machine']}), Python {info['python']}, "
+    console.print(f"platform {info['platform']} ({info['machine']}, {info['processor']})\n"
+                  f"Python {info['python']}, "
                   f"numpy {info['numpy']}, {info['cpu_count']} CPUs "
                   f"({info['cpu_affinity']} usable); perf_counter_ns overhead "
                   f"{overhead_ns:.0f} ns")
@@ -366,14 +381,15 @@ def main(argv: list[str] | None = None) -> int:
     start = time.perf_counter()
     info = machine_info()
     overhead = timer_overhead_ns()
-    with err.status("benchmarking") as spinner:
-        figures = run_all(cfg, lambda what: spinner.update(f"benchmarking {what}"))
+    # Plain progress lines, not an animated spinner: a refresh thread would take the GIL
+    # in the middle of the microsecond timings.
+    figures = run_all(cfg, lambda what: err.print(f"[dim]benchmarking {what}...[/]"))
     elapsed = time.perf_counter() - start
 
     render(figures, info, mode, overhead, elapsed, to_stderr=args.json)
     if args.json:
         doc = {"mode": mode, "machine": info, "timer_overhead_ns": overhead,
-               "elapsed_s": elapsed, "config": cfg.__dict__,
+               "elapsed_s": elapsed, "config": asdict(cfg),
                "results": {f.key: f.as_json() for f in figures}}
         sys.stdout.write(json.dumps(doc) + "\n")
     missed = [f.key for f in figures if f.meets_target is False]

@@ -26,8 +26,12 @@ def _finite(x: float) -> float | None:
 
 
 def walker_metrics(log: dict[str, FloatArray], i: int, *, path_length: float, dt: float,
-                   completed: bool, collided: bool, has_obstacles: bool) -> dict[str, Any]:
-    """Metrics of walker ``i`` of a batch log (arrays of shape (T, B))."""
+                   completed: bool, collided: bool, min_clearance: float | None) -> dict[str, Any]:
+    """Metrics of walker ``i`` of a batch log (arrays of shape (T, B)).
+
+    ``min_clearance`` is the smallest clearance the loop checked (including the check
+    that stopped the walker), or ``None`` without obstacles.
+    """
     mask = log["active"][:, i] > 0.5 if "active" in log else np.ones(len(log["t"]), dtype=bool)
     n = int(mask.sum())
     dist = log["distance"][mask, i]
@@ -45,10 +49,8 @@ def walker_metrics(log: dict[str, FloatArray], i: int, *, path_length: float, dt
         "robot_authority_fraction": float(auth.mean()) if n else 0.0,
         "interventions": rising,
         "collisions": int(bool(collided)),
-        "min_clearance_m": None,
+        "min_clearance_m": None if min_clearance is None else _finite(min_clearance),
     }
-    if has_obstacles and "clearance" in log and n:
-        out["min_clearance_m"] = _finite(float(np.min(log["clearance"][mask, i])))
     return out
 
 
@@ -80,11 +82,13 @@ def aggregate(per_walker: list[dict[str, Any]]) -> dict[str, Any]:
 
 def compute_metrics(log: dict[str, FloatArray], *, path_length: float, dt: float,
                     completed: NDArray[np.bool_], collided: NDArray[np.bool_],
-                    has_obstacles: bool) -> tuple[dict[str, Any], list[dict[str, Any]]]:
+                    min_clearance: NDArray[np.float64] | None = None,
+                    ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
     """Batch metrics and the per-walker metrics they aggregate."""
     batch = len(completed)
     per = [walker_metrics(log, i, path_length=path_length, dt=dt, completed=bool(completed[i]),
-                          collided=bool(collided[i]), has_obstacles=has_obstacles)
+                          collided=bool(collided[i]),
+                          min_clearance=None if min_clearance is None else float(min_clearance[i]))
            for i in range(batch)]
     return aggregate(per), per
 

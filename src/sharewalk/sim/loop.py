@@ -115,6 +115,7 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     active = np.ones(batch, dtype=bool)
     completed = np.zeros(batch, dtype=bool)
     collided = np.zeros(batch, dtype=bool)
+    min_clearance = np.full(batch, np.inf)
     v_meas = zeros.copy()
     omega_meas = zeros.copy()
     log = _Log(settings.steps, settings.log_every, batch)
@@ -129,6 +130,7 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
             completed |= arrived
             active &= ~arrived
         if clearance is not None:
+            min_clearance = np.where(active, np.minimum(min_clearance, clearance), min_clearance)
             hit = active & (clearance <= 0.0)
             collided |= hit
             if settings.stop_on_collision:
@@ -181,7 +183,7 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     meta.setdefault("thresholds", getattr(controller, "plot_thresholds", {}))
     metrics, per_walker = compute_metrics(arrays, path_length=path.length, dt=dt * settings.log_every,
                                           completed=completed, collided=collided,
-                                          has_obstacles=world is not None)
+                                          min_clearance=min_clearance if world is not None else None)
     return Result(log=arrays, metrics=metrics, per_walker=per_walker, path=path, world=world,
                   settings=settings, info=meta)
 

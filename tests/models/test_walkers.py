@@ -1,0 +1,95 @@
+"""Walker plants: how the user's intent and the robot's command combine."""
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from sharewalk._params import ParameterError
+from sharewalk.control import Command
+from sharewalk.models import (
+    BrakedWalker, DiffDriveWalker, FrontSteeringWalker, UnicycleWalker, UserIntent, WalkerGeometry,
+)
+
+
+def cmd(authority, omega, **kw):
+    return Command(authority=np.asarray(authority, float), omega=np.asarray(omega, float), **kw)
+
+
+def test_unicycle_user_or_robot_steers():
+    w = UnicycleWalker()
+    st0 = w.init(np.zeros((2, 3)))
+    intent = UserIntent(np.ones(2), np.array([0.3, 0.3]))
+    _, m = w.step(st0, intent, cmd([0, 1], [-1.0, -1.0]), 0.007)
+    assert m.omega.tolist() == [0.3, -1.0]
+    assert m.v.tolist() == [1.0, 1.0]  # the user always sets v
+
+
+@given(st.lists(st.sampled_from([-1, 0, 1]), min_size=1, max_size=20),
+       st.floats(0, 2), st.floats(-3, 3))
+@settings(max_examples=60, deadline=None)
+def test_braked_walker_omega_takes_only_admissible_values(sigmas, v, user_omega):
+    """(5.1): under brakes omega in {-v/R, 0, +v/R}; released, the user steers."""
+    g = WalkerGeometry()
+    w = BrakedWalker(g)
+    n = len(sigmas)
+    state = w.init(np.zeros((n, 3)))
+    sigma = np.array(sigmas, float)
+    _, m = w.step(state, UserIntent(np.full(n, v), np.full(n, user_omega)),
+                  cmd(np.abs(sigma), np.zeros(n), actuators={"brake": sigma}), 0.007)
+    R = g.semi_axle
+    for s, om in zip(sigma, m.omega):
+        if s != 0:
+            assert om == pytest.approx(s * v / R)
+            assert om in (pytest.approx(-v / R), pytest.approx(v / R))
+        else:
+            assert om == user_omega
+
+
+def test_braked_walker_with_a_straight_user_only_has_three_omegas():
+    g = WalkerGeometry()
+    w = BrakedWalker(g)
+    rng = np.random.default_rng(0)
+    state = w.init(np.zeros((1, 3)))
+    seen = set()
+    for k in range(500):
+        v = np.array([1.0 + 0.5 * np.sin(k * 0.01)])
+        sigma = rng.integers(-1, 2, size=1).astype(float)
+        state, m = w.step(state, UserIntent(v, np.zeros(1)), cmd(np.abs(sigma), [0.0], actuators={"brake": sigma}), 0.007)
+        seen.add(round(float(m.omega[0] * g.semi_axle / v[0]), 9))
+    assert seen <= {-1.0, 0.0, 1.0}
+
+
+def test_diff_drive_reports_wheel_speeds_of_2_2():
+    g = WalkerGeometry(axle_length=0.5, wheel_radius=0.1)
+    w = DiffDriveWalker(g)
+    _, m = w.step(w.init(np.zeros((1, 3))), UserIntent(np.ones(1), np.zeros(1)), cmd([1], [2.0]), 0.007)
+    assert m.extras["wheel_right"][0] == pytest.approx((1 + 0.5) / 0.1)
+    assert m.extras["wheel_left"][0] == pytest.approx((1 - 0.5) / 0.1)
+
+
+def test_front_steering_uses_curvature_and_respects_the_limit():
+    g = WalkerGeometry()
+    w = FrontSteeringWalker(g)
+    state = w.init(np.zeros((3, 3)))
+    intent = UserIntent(np.array([1.0, 0.0, 1.0]), np.zeros(3))
+    command = cmd([1, 1, 1], [0.5, 0.5, 100.0], curvature=np.array([0.5, 0.5, 100.0]))
+    new, m = w.step(state, intent, command, 0.007)
+    assert m.extras["phi"][0] == pytest.approx(np.arctan(g.front_distance * 0.5))
+    assert m.omega[0] == pytest.approx(0.5)  # (2.3) with phi = atan(d c): omega = v c
+    assert m.omega[1] == 0.0  # a still car-like walker does not rotate
+    assert m.extras["phi"][2] == pytest.approx(g.max_steering)
+
+
+def test_front_steering_casters_follow_the_user():
+    g = WalkerGeometry()
+    w = FrontSteeringWalker(g)
+    _, m = w.step(w.init(np.zeros((1, 3))), UserIntent(np.ones(1), np.array([0.4])), cmd([0], [0.0]), 0.007)
+    assert m.omega[0] == pytest.approx(0.4)
+
+
+def test_geometry_validation_names_the_field():
+    with pytest.raises(ParameterError, match="axle_length"):
+        WalkerGeometry(axle_length=-1.0)
+    with pytest.raises(ParameterError, match="max_steering"):
+        WalkerGeometry(front_distance=0.3, front_track=0.6, max_steering=np.radians(60))

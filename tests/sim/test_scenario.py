@@ -1,0 +1,113 @@
+"""Scenario files: validation with key paths, defaults in one place."""
+
+import copy
+import math
+from pathlib import Path as FsPath
+
+import pytest
+
+import sharewalk
+from sharewalk.sim.scenario import ScenarioError, config_model, parse_scenario
+from sharewalk.control import AttitudeLawParams
+
+ROOT = FsPath(__file__).resolve().parents[2]
+
+BASE = {
+    "sim": {"dt_s": 0.007, "duration_s": 2.0, "seed": 1},
+    "path": {"waypoints": [[0, 0], [4, 1], [8, 0], [12, 2]]},
+    "vehicle": {"model": "unicycle", "pose": [0.0, 0.3, 5.0], "axle_length_m": 0.56, "wheel_radius_m": 0.1},
+    "user": {"model": "drift", "speed": {"profile": "constant", "mean_mps": 0.8}},
+    "controller": {"strategy": "path_following"},
+}
+
+
+def with_(**changes):
+    d = copy.deepcopy(BASE)
+    for key, value in changes.items():
+        sec, _, name = key.partition("__")
+        if value is None:
+            d[sec].pop(name, None)
+        else:
+            d[sec][name] = value
+    return d
+
+
+def problems(data):
+    with pytest.raises(ScenarioError) as info:
+        parse_scenario(data, source="x.toml")
+    return info.value
+
+
+def test_base_scenario_parses_with_thesis_defaults():
+    sc = parse_scenario(copy.deepcopy(BASE))
+    assert sc.settings.dt == 0.007 and sc.seed == 1
+    assert sc.pose[2] == pytest.approx(math.radians(5.0))
+    assert sc.controller.params == AttitudeLawParams()
+    assert sc.controller.params.kappa == 4.0  # §6.6
+
+
+@pytest.mark.parametrize("changes, key, expected", [
+    ({"sim__dt_s": 0.0}, "sim.dt_s", "greater than 0"),
+    ({"sim__dt_s": -0.1}, "sim.dt_s", "greater than 0"),
+    ({"sim__dt_s": "fast"}, "sim.dt_s", "valid number"),
+    ({"sim__seed": 1.5}, "sim.seed", "integer"),
+    ({"controller__no_such_key": 1}, "controller.no_such_key", "unknown key"),
+    ({"controller__kappa": -1.0}, "controller.kappa", "greater than 0"),
+    ({"controller__kappa": True}, "controller.kappa", "valid number"),
+    ({"controller__strategy": "telepathy"}, "controller.strategy", "expected one of"),
+    ({"controller__law": "magic"}, "controller.law", "expected one of"),
+    ({"path__waypoints": [[0, 0]]}, "path.waypoints", "at least 2"),
+    ({"path__waypoints": [[0, 0], [0, "a"]]}, "path.waypoints[1][1]", "valid number"),
+    ({"vehicle__model": "hovercraft"}, "vehicle.model", "expected one of"),
+    ({"vehicle__pose": [0, 0]}, "vehicle.pose", "theta_deg"),
+    ({"vehicle__axle_length_m": 0}, "vehicle.axle_length_m", "greater than 0"),
+    ({"user__model": None}, "user.model", "missing"),
+    ({"user__sigma_radps": -1.0}, "user.sigma_radps", "greater than or equal"),
+])
+def test_invalid_values_name_the_key_path(changes, key, expected):
+    err = problems(with_(**changes))
+    assert any(k == key and expected in msg for k, msg in err.problems), err.problems
+    assert str(err).startswith("x.toml: ")
+
+
+def test_speed_profile_errors_are_nested():
+    d = with_()
+    d["user"]["speed"] = {"profile": "oscillating", "mean_mps": 0.5, "amplitude_mps": 0.8}
+    err = problems(d)
+    assert ("user.speed.amplitude_mps", pytest.approx) and any(k == "user.speed.amplitude_mps" for k, _ in err.problems)
+
+
+def test_unknown_section_and_all_problems_at_once():
+    d = with_(sim__dt_s=-1.0, controller__kappa=0.0)
+    d["extra"] = {}
+    err = problems(d)
+    keys = [k for k, _ in err.problems]
+    assert {"extra", "sim.dt_s", "controller.kappa"} <= set(keys)
+
+
+def test_braked_walker_cannot_take_path_following():
+    err = problems(with_(vehicle__model="braked"))
+    assert any(k == "controller.strategy" and "braked" in m for k, m in err.problems)
+
+
+def test_degree_keys_are_generated_from_radian_fields():
+    model = config_model(sharewalk.models.WalkerGeometry)
+    assert "max_steering_deg" in model.model_fields
+    assert model.model_fields["max_steering_deg"].default == pytest.approx(60.0)
+
+
+def test_load_scenario_reports_toml_errors(tmp_path):
+    f = tmp_path / "broken.toml"
+    f.write_text("[sim\ndt_s = 1")
+    with pytest.raises(ScenarioError, match="broken.toml: invalid TOML"):
+        sharewalk.load_scenario(f)
+    with pytest.raises(ScenarioError, match="cannot read"):
+        sharewalk.load_scenario(tmp_path / "missing.toml")
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "scenarios").glob("*.toml")), ids=lambda p: p.stem)
+def test_example_scenarios_run(path):
+    sc = sharewalk.load_scenario(path)
+    short = sc.replace(settings=sc.settings.__class__(dt=sc.settings.dt, duration=3.0))
+    r = sharewalk.simulate(short)
+    assert r.metrics["duration_s"] > 0
