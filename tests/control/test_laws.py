@@ -2,10 +2,15 @@
 
 import numpy as np
 import pytest
-from helpers import closed_loop
 
+from helpers import closed_loop
 from sharewalk.control import (
-    AttitudeLaw, AttitudeLawParams, Observation, SoetantoLaw, SoetantoParams, lyapunov_soetanto,
+    AttitudeLaw,
+    AttitudeLawParams,
+    Observation,
+    SoetantoLaw,
+    SoetantoParams,
+    lyapunov_soetanto,
 )
 from sharewalk.geometry import Path
 
@@ -41,7 +46,8 @@ def test_attitude_law_error_decays_as_exp_minus_kappa_integral_of_v():
     path = Path.clothoid_spline([[0, 0], [10, 3], [20, -2], [40, 0]])
     kappa = 1.5
     law = AttitudeLaw(path, AttitudeLawParams(kappa=kappa))
-    speed = lambda t: 1.0 + 0.5 * np.sin(2 * np.pi * 0.3 * t)  # §5.3.2 oscillating user
+    def speed(t):
+        return 1.0 + 0.5 * np.sin(2 * np.pi * 0.3 * t)  # §5.3.2 oscillating user
     log = closed_loop(law, path, (0.0, 0.8, np.radians(35)), speed, 4.0)
     e = log["e_theta"]
     integral = np.concatenate([[0.0], np.cumsum(log["v"][:-1] * 0.007)])

@@ -4,7 +4,6 @@ import numpy as np
 import pytest
 
 from helpers import closed_loop
-
 from sharewalk.control import AttitudeLaw, AttitudeLawParams, FrameState
 from sharewalk.geometry import Path, dynamic_frame_rates, frame_coordinates, static_frame_rates
 
@@ -56,7 +55,7 @@ def test_dynamic_rates_match_finite_differences_of_the_geometry():
     f1 = frame_coordinates(path, s + s_dot * h, x1, y1, th1)
     rates = dynamic_frame_rates(f0.kappa, f0.l_x, f0.l_y, f0.theta_tilde, v, omega, s_dot)
     fd = [(f1.l_x - f0.l_x) / h, (f1.l_y - f0.l_y) / h, (f1.theta_tilde - f0.theta_tilde) / h]
-    for r, d in zip(rates, fd):
+    for r, d in zip(rates, fd, strict=False):
         assert r[0] == pytest.approx(d[0], abs=1e-4)
 
 

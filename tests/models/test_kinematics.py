@@ -6,8 +6,12 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 from sharewalk.models import (
-    ackermann_angles, ackermann_rates, braked_angular_velocity, unicycle_step,
-    unicycle_to_wheels, wheels_to_unicycle,
+    ackermann_angles,
+    ackermann_rates,
+    braked_angular_velocity,
+    unicycle_step,
+    unicycle_to_wheels,
+    wheels_to_unicycle,
 )
 from sharewalk.models.kinematics import ackermann_rates_printed
 
@@ -87,7 +91,7 @@ def test_rates_2_6_are_the_derivative_of_2_4_and_tend_to_phi_dot():
     phi = phi[np.abs(phi) > 1e-3]
     h = 1e-6
     for i, (rate, printed) in enumerate(zip(ackermann_rates(phi, 1.0, D, W),
-                                            ackermann_rates_printed(phi, 1.0, D, W))):
+                                            ackermann_rates_printed(phi, 1.0, D, W), strict=False)):
         fd = (ackermann_angles(phi + h, D, W)[i] - ackermann_angles(phi - h, D, W)[i]) / (2 * h)
         assert np.allclose(rate, fd, atol=1e-6)
         assert np.allclose(rate, printed, atol=1e-9)

@@ -8,7 +8,12 @@ from hypothesis import strategies as st
 from sharewalk._params import ParameterError
 from sharewalk.control import Command
 from sharewalk.models import (
-    BrakedWalker, DiffDriveWalker, FrontSteeringWalker, UnicycleWalker, UserIntent, WalkerGeometry,
+    BrakedWalker,
+    DiffDriveWalker,
+    FrontSteeringWalker,
+    UnicycleWalker,
+    UserIntent,
+    WalkerGeometry,
 )
 
 
@@ -38,7 +43,7 @@ def test_braked_walker_omega_takes_only_admissible_values(sigmas, v, user_omega)
     _, m = w.step(state, UserIntent(np.full(n, v), np.full(n, user_omega)),
                   cmd(np.abs(sigma), np.zeros(n), actuators={"brake": sigma}), 0.007)
     R = g.semi_axle
-    for s, om in zip(sigma, m.omega):
+    for s, om in zip(sigma, m.omega, strict=False):
         if s != 0:
             assert om == pytest.approx(s * v / R)
             assert om in (pytest.approx(-v / R), pytest.approx(v / R))

@@ -7,8 +7,8 @@ from pathlib import Path as FsPath
 import pytest
 
 import sharewalk
-from sharewalk.sim.scenario import ScenarioError, config_model, parse_scenario
 from sharewalk.control import AttitudeLawParams
+from sharewalk.sim.scenario import ScenarioError, config_model, parse_scenario
 
 ROOT = FsPath(__file__).resolve().parents[2]
 

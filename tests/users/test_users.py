@@ -7,8 +7,15 @@ from sharewalk._params import ParameterError
 from sharewalk.control import Observation
 from sharewalk.geometry import Path
 from sharewalk.users import (
-    ConstantSpeed, DriftSteering, FollowSteering, NormalStream, OscillatingSpeed, SimulatedUser,
-    StopAndGo, StraightSteering, walker_seeds,
+    ConstantSpeed,
+    DriftSteering,
+    FollowSteering,
+    NormalStream,
+    OscillatingSpeed,
+    SimulatedUser,
+    StopAndGo,
+    StraightSteering,
+    walker_seeds,
 )
 
 
@@ -61,7 +68,7 @@ def test_drift_is_low_pass_filtered_noise_with_documented_statistics():
     obs = Observation(0.0, np.zeros(200), np.zeros(200), np.zeros(200), np.ones(200), np.zeros(200))
     state = d.init(200, None, noise, obs)
     samples = []
-    for k in range(3000):
+    for _k in range(3000):
         state, om = d.step(state, obs, dt, noise)
         samples.append(om)
     w = np.array(samples)[1000:]  # stationary part

@@ -12,8 +12,9 @@ Arrays have a leading batch axis of length ``B``, so the same code steps one wal
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any, Mapping, NamedTuple, Protocol
+from typing import Any, NamedTuple, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -68,10 +69,25 @@ class Command:
     signals: Mapping[str, FloatArray] = field(default_factory=dict)
 
     @staticmethod
-    def passive(batch: int) -> "Command":
+    def passive(batch: int) -> Command:
         """The command of an inactive robot: no authority, no request."""
         z = np.zeros(batch)
         return Command(authority=z, omega=z)
+
+
+def guarded(omega: FloatArray, authority: FloatArray,
+            curvature: FloatArray | None = None) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+    """Keep NaN and infinity away from the actuators.
+
+    Where a request is not finite (a non-finite observation, an estimator failure) the
+    robot releases the walker: authority 0 and omega 0 (the walker stays passive, which is
+    the safe state of every strategy in the thesis).
+    """
+    ok = np.isfinite(omega)
+    if curvature is not None:
+        ok &= np.isfinite(curvature)
+        curvature = np.where(ok, curvature, 0.0)
+    return np.where(ok, omega, 0.0), np.where(ok, authority, 0.0), curvature
 
 
 class Controller(Protocol):

@@ -16,9 +16,10 @@ from numpy.typing import NDArray
 
 from .._params import param, validate
 from ..geometry.angles import wrap_angle
+from ..geometry.frenet import advance_abscissa
 from ..geometry.path import Path
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
-from .base import Command, Observation
+from .base import Command, Observation, guarded
 
 FloatArray = NDArray[np.float64]
 
@@ -145,9 +146,9 @@ class AttitudeLaw:
         p = self.params
         a = attitude_terms(self.path, state.s, obs, self.approach, p.kappa_x)
         curvature = a.gamma - p.kappa * a.frame.e_theta
-        omega = obs.v * curvature
-        s_next = np.clip(state.s + obs.v * a.xi_dot * dt, 0.0, self.path.length)
-        command = Command(authority=np.ones_like(omega), omega=omega, curvature=curvature,
+        omega, authority, curvature = guarded(obs.v * curvature, np.ones_like(curvature), curvature)
+        s_next = advance_abscissa(self.path, state.s, obs.v * a.xi_dot, dt)
+        command = Command(authority=authority, omega=omega, curvature=curvature,
                           signals=frame_signals(state.s, a.frame))
         return FrameState(s_next), command
 
@@ -186,8 +187,9 @@ class SoetantoLaw:
         # (sin(delta + e) - sin(delta)) / e = cos(delta + e/2) sinc(e/2), finite at e = 0
         ratio = np.cos(f.delta + 0.5 * e) * np.sinc(0.5 * e / np.pi)
         omega = f.kappa * s_dot + delta_dot - p.kappa3 * f.l_y * v * ratio - p.kappa2 * e
-        s_next = np.clip(state.s + s_dot * dt, 0.0, self.path.length)
-        return FrameState(s_next), Command(authority=np.ones_like(omega), omega=omega,
+        omega, authority, _ = guarded(omega, np.ones_like(omega))
+        s_next = advance_abscissa(self.path, state.s, s_dot, dt)
+        return FrameState(s_next), Command(authority=authority, omega=omega,
                                            signals=frame_signals(state.s, f))
 
 

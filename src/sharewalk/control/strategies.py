@@ -7,17 +7,16 @@ simulated passivity, variable stiffness) add their own classes with the same con
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 
 import numpy as np
 
-from dataclasses import dataclass
-
 from .._params import param, validate
+from ..geometry.frenet import advance_abscissa
 from ..geometry.path import Path
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
 from .base import Command, Observation
 from .laws import FrameState, frame_signals, frame_terms, initial_abscissa
-
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -54,6 +53,6 @@ class UserOnly:
     def step(self, state: FrameState, obs: Observation, dt: float) -> tuple[FrameState, Command]:
         f = frame_terms(self.path, state.s, obs, self.approach)
         s_dot = obs.v * (np.cos(f.theta_tilde) + self.params.kappa_x * f.l_x)
-        s_next = np.clip(state.s + s_dot * dt, 0.0, self.path.length)
+        s_next = advance_abscissa(self.path, state.s, s_dot, dt)
         z = np.zeros_like(state.s)
         return FrameState(s_next), Command(authority=z, omega=z, signals=frame_signals(state.s, f))

@@ -51,8 +51,10 @@ def frame_coordinates(path: Path, s: FloatArray, x: FloatArray, y: FloatArray,
 
 
 def advance_abscissa(path: Path, s: FloatArray, s_dot: FloatArray, dt: float) -> FloatArray:
-    """Integrate the frame abscissa ``s`` [m] by ``s_dot * dt``, clamped to [0, L]."""
-    return np.clip(s + s_dot * dt, 0.0, path.length)
+    """Integrate the frame abscissa ``s`` [m] by ``s_dot * dt`` (forward Euler), clamped
+    to [0, L]; a non-finite rate leaves ``s`` where it was."""
+    s_next = np.minimum(np.maximum(s + s_dot * dt, 0.0), path.length)
+    return np.where(np.isfinite(s_next), s_next, s)
 
 
 def static_frame_rates(kappa: FloatArray, l: FloatArray, theta_tilde: FloatArray,

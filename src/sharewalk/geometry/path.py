@@ -20,8 +20,9 @@ the position uses the chord of the local arc, with an error below ``kappa'^2 h^5
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -137,7 +138,7 @@ class Path:
                 raise PathError(f"non-finite piece {p}")
             if p.length <= 0:
                 raise PathError(f"piece length must be > 0 m, got {p.length}")
-        for a, b in zip(pieces[:-1], pieces[1:]):
+        for a, b in zip(pieces[:-1], pieces[1:], strict=False):
             xe, ye, te = a.end_pose()
             if math.hypot(xe - b.x0, ye - b.y0) > 1e-6 or abs(wrap_angle(te - b.theta0)) > g1_tolerance:
                 raise PathError("consecutive pieces must join with continuous position and heading (G1)")
@@ -188,7 +189,7 @@ class Path:
         self._seg_len2 = np.maximum(self._seg_dx**2 + self._seg_dy**2, 1e-300)
 
     @classmethod
-    def line(cls, start: ArrayLike, end: ArrayLike, **kw: float) -> "Path":
+    def line(cls, start: ArrayLike, end: ArrayLike, **kw: float) -> Path:
         """Straight segment from ``start`` to ``end`` [m]."""
         p0 = np.asarray(start, dtype=float)
         p1 = np.asarray(end, dtype=float)
@@ -201,7 +202,7 @@ class Path:
 
     @classmethod
     def arc(cls, center: ArrayLike, radius: float, start_angle: float, sweep: float,
-            **kw: float) -> "Path":
+            **kw: float) -> Path:
         """Circular arc of ``radius`` [m] about ``center``, from polar angle
         ``start_angle`` [rad] through ``sweep`` [rad] (positive: counter-clockwise)."""
         if not (radius > 0 and math.isfinite(radius)):
@@ -219,7 +220,7 @@ class Path:
 
     @classmethod
     def from_pieces(cls, x0: float, y0: float, theta0: float,
-                    pieces: Sequence[tuple[float, float, float]], **kw: float) -> "Path":
+                    pieces: Sequence[tuple[float, float, float]], **kw: float) -> Path:
         """Chain pieces given as ``(length, kappa0, dkappa)`` from the pose ``(x0, y0, theta0)``."""
         out = []
         x, y, th = float(x0), float(y0), float(theta0)
@@ -233,7 +234,7 @@ class Path:
 
     @classmethod
     def clothoid_spline(cls, waypoints: ArrayLike, start_heading: float | None = None,
-                        headings: ArrayLike | None = None, **kw: float) -> "Path":
+                        headings: ArrayLike | None = None, **kw: float) -> Path:
         """G1 clothoid spline through ``waypoints`` (N x 2, metres).
 
         The headings at the waypoints are those of the library's G1 spline
@@ -269,7 +270,7 @@ class Path:
 
     @classmethod
     def from_waypoints(cls, waypoints: ArrayLike, start_heading: float | None = None,
-                       **kw: float) -> "Path":
+                       **kw: float) -> Path:
         """Two waypoints make a straight segment exactly (unless ``start_heading`` [rad]
         differs from its direction); more make the G1 clothoid spline."""
         pts = _check_waypoints(waypoints)
@@ -292,7 +293,7 @@ class Path:
 
     def evaluate(self, s: ArrayLike) -> PathPoint:
         """Path quantities at arc lengths ``s`` [m] (any shape; clamped to [0, L])."""
-        s = np.clip(np.asarray(s, dtype=float), 0.0, self.length)
+        s = np.minimum(np.maximum(np.asarray(s, dtype=float), 0.0), self.length)
         i = np.searchsorted(self._s, s, side="right") - 1
         i = np.minimum(i, self._last)
         h = s - self._s[i]
@@ -367,6 +368,20 @@ class Path:
         s = self._s[bseg] + t[rows, best] * (self._s[bseg + 1] - self._s[bseg])
         s = self.refine(px, py, s, newton_steps)
         return self._projection_at(px, py, s, shape)
+
+    def project_near(self, x: ArrayLike, y: ArrayLike, s_guess: ArrayLike,
+                     newton_steps: int = 2) -> Projection:
+        """Closest point near a previous one: Newton refinement from ``s_guess`` only.
+
+        Much cheaper than :meth:`project` and continuous in time, which suits tracking a
+        walker that moves a few centimetres per step; it follows the local minimum of the
+        distance, so callers re-run :meth:`project` now and then to catch a jump of the
+        global closest point (a bend coming closer, the curvature-centre case).
+        """
+        px = np.asarray(x, dtype=float)
+        py = np.asarray(y, dtype=float)
+        s = self.refine(px, py, np.asarray(s_guess, dtype=float), newton_steps)
+        return self._projection_at(px, py, s, px.shape)
 
     def refine(self, x: FloatArray, y: FloatArray, s: FloatArray, steps: int = 2) -> FloatArray:
         """Newton refinement of closest-point arc lengths ``s`` near a first guess."""

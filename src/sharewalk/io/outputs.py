@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Mapping
 from pathlib import Path as FsPath
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 

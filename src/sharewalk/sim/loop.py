@@ -18,8 +18,9 @@ from __future__ import annotations
 
 import math
 from collections import deque
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Any, Callable, Sequence
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -52,6 +53,10 @@ class SimSettings:
                                   doc="distance to the path end that counts as arrival", gt=0.0)
     stop_at_path_end: bool = param(True, unit="", doc="stop a walker when it reaches the path end")
     stop_on_collision: bool = param(True, unit="", doc="stop a walker when it collides")
+    global_projection_every: int = param(
+        25, unit="", symbol="", source="chosen",
+        doc="steps between global closest-point searches of the logged static frame "
+            "(in between it is tracked locally, a few cm per step)", ge=1)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -121,9 +126,14 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     log = _Log(settings.steps, settings.log_every, batch)
     report_every = max(1, settings.steps // 100)
 
+    s_static = path.project(state.x, state.y).s
     for k in range(settings.steps):
         t = k * dt
-        proj = path.project(state.x, state.y)
+        if k % settings.global_projection_every == 0:
+            proj = path.project(state.x, state.y)
+        else:
+            proj = path.project_near(state.x, state.y, s_static)
+        s_static = proj.s
         clearance = world.clearance(walker.geometry, state) if world is not None else None
         if settings.stop_at_path_end:
             arrived = active & (proj.s >= path.length - 1e-9) & (proj.distance <= settings.goal_tolerance)

@@ -17,10 +17,11 @@ import dataclasses
 import math
 import tomllib
 import typing
+from collections.abc import Callable
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cache
 from pathlib import Path as FsPath
-from typing import Any, Callable, Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
@@ -65,7 +66,7 @@ def _is_angle(f: dataclasses.Field) -> bool:
     return f.metadata.get("unit") == "rad"
 
 
-@lru_cache(maxsize=None)
+@cache
 def config_model(cls: type) -> type[BaseModel]:
     """Pydantic model of the config keys of a parameter dataclass (cached)."""
     hints = typing.get_type_hints(cls)
@@ -208,7 +209,7 @@ class Scenario:
     source: str | None = None
     raw: dict[str, Any] = dataclasses.field(default_factory=dict)
 
-    def replace(self, **changes: Any) -> "Scenario":
+    def replace(self, **changes: Any) -> Scenario:
         return dataclasses.replace(self, **changes)
 
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Sequence
+from collections.abc import Sequence
 
 import matplotlib
 
@@ -31,7 +31,7 @@ def plot_trajectory(results: Result | Sequence[Result], labels: Sequence[str] | 
     user, red: the robot), one panel per result."""
     rs, labels = _labelled(results, labels)
     fig, axes = plt.subplots(1, len(rs), figsize=(6.0 * len(rs), 5.0), squeeze=False)
-    for ax, r, label in zip(axes[0], rs, labels):
+    for ax, r, label in zip(axes[0], rs, labels, strict=False):
         pl = r.path.polyline()
         ax.plot(pl[:, 0], pl[:, 1], "k--", lw=1.0, label="path")
         if r.path.waypoints is not None:
@@ -71,7 +71,7 @@ def plot_errors(results: Result | Sequence[Result], labels: Sequence[str] | None
     (hysteresis ``theta_q1``, ``theta_q2``...) drawn as horizontal lines."""
     rs, labels = _labelled(results, labels)
     fig, axes = plt.subplots(2, len(rs), figsize=(6.0 * len(rs), 5.5), squeeze=False, sharex="col")
-    for col, (r, label) in enumerate(zip(rs, labels)):
+    for col, (r, label) in enumerate(zip(rs, labels, strict=False)):
         w = r.walker(walker)
         t = w["t"]
         e = w.get("ctrl.e_theta", w["e_theta"])
