@@ -75,17 +75,34 @@ class Command:
         return Command(authority=z, omega=z)
 
 
-def guarded(omega: FloatArray, authority: FloatArray,
+def sanitize(obs: Observation) -> tuple[Observation, NDArray[np.bool_] | None]:
+    """Replace non-finite entries of an observation (an estimator failure, a sensor
+    glitch) by zeros so that no NaN propagates; return the mask of valid walkers, or
+    ``None`` when all are valid (the fast path of the control loop)."""
+    ok = np.isfinite(obs.x) & np.isfinite(obs.y) & np.isfinite(obs.theta) & np.isfinite(obs.v)
+    if ok.all():
+        return obs, None
+    z = lambda a: np.where(ok, a, 0.0)  # noqa: E731
+    return obs._replace(x=z(obs.x), y=z(obs.y), theta=z(obs.theta), v=z(obs.v),
+                        omega=np.where(np.isfinite(obs.omega), obs.omega, 0.0)), ok
+
+
+def guarded(omega: FloatArray, authority: FloatArray, valid: NDArray[np.bool_] | None,
             curvature: FloatArray | None = None) -> tuple[FloatArray, FloatArray, FloatArray | None]:
     """Keep NaN and infinity away from the actuators.
 
-    Where a request is not finite (a non-finite observation, an estimator failure) the
-    robot releases the walker: authority 0 and omega 0 (the walker stays passive, which is
-    the safe state of every strategy in the thesis).
+    Where the observation was invalid (``valid`` from :func:`sanitize`) or a request is not
+    finite, the robot releases the walker: authority 0 and omega 0 (the walker stays
+    passive, the safe state of every strategy in the thesis).
     """
     ok = np.isfinite(omega)
     if curvature is not None:
         ok &= np.isfinite(curvature)
+    if valid is not None:
+        ok &= valid
+    if ok.all():
+        return omega, authority, curvature
+    if curvature is not None:
         curvature = np.where(ok, curvature, 0.0)
     return np.where(ok, omega, 0.0), np.where(ok, authority, 0.0), curvature
 

@@ -19,7 +19,7 @@ from ..geometry.angles import wrap_angle
 from ..geometry.frenet import advance_abscissa
 from ..geometry.path import Path
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
-from .base import Command, Observation, guarded
+from .base import Command, Observation, guarded, sanitize
 
 FloatArray = NDArray[np.float64]
 
@@ -86,8 +86,8 @@ class FrameTerms(NamedTuple):
 def frame_terms(path: Path, s: FloatArray, obs: Observation, approach: TanhApproach) -> FrameTerms:
     """``(l_x, l_y, theta~)`` of the pose in the frame at ``s`` (the coordinates (2.10)
     integrates), ``c(s)``, ``delta(l_y)``, ``delta'(l_y)`` and ``e_theta = theta~ - delta``
-    wrapped as in §2.2.5."""
-    p = path.evaluate(s)
+    wrapped as in §2.2.5. ``s`` must lie in [0, L] (controllers keep it there)."""
+    p = path.evaluate_clamped(s)
     c = np.cos(p.theta)
     sn = np.sin(p.theta)
     ex = obs.x - p.x
@@ -144,9 +144,10 @@ class AttitudeLaw:
 
     def step(self, state: FrameState, obs: Observation, dt: float) -> tuple[FrameState, Command]:
         p = self.params
+        obs, valid = sanitize(obs)
         a = attitude_terms(self.path, state.s, obs, self.approach, p.kappa_x)
         curvature = a.gamma - p.kappa * a.frame.e_theta
-        omega, authority, curvature = guarded(obs.v * curvature, np.ones_like(curvature), curvature)
+        omega, authority, curvature = guarded(obs.v * curvature, np.ones_like(curvature), valid, curvature)
         s_next = advance_abscissa(self.path, state.s, obs.v * a.xi_dot, dt)
         command = Command(authority=authority, omega=omega, curvature=curvature,
                           signals=frame_signals(state.s, a.frame))
@@ -178,6 +179,7 @@ class SoetantoLaw:
 
     def step(self, state: FrameState, obs: Observation, dt: float) -> tuple[FrameState, Command]:
         p = self.params
+        obs, valid = sanitize(obs)
         f = frame_terms(self.path, state.s, obs, self.approach)
         v = obs.v
         e = f.e_theta
@@ -187,7 +189,7 @@ class SoetantoLaw:
         # (sin(delta + e) - sin(delta)) / e = cos(delta + e/2) sinc(e/2), finite at e = 0
         ratio = np.cos(f.delta + 0.5 * e) * np.sinc(0.5 * e / np.pi)
         omega = f.kappa * s_dot + delta_dot - p.kappa3 * f.l_y * v * ratio - p.kappa2 * e
-        omega, authority, _ = guarded(omega, np.ones_like(omega))
+        omega, authority, _ = guarded(omega, np.ones_like(omega), valid)
         s_next = advance_abscissa(self.path, state.s, s_dot, dt)
         return FrameState(s_next), Command(authority=authority, omega=omega,
                                            signals=frame_signals(state.s, f))

@@ -15,7 +15,7 @@ from .._params import param, validate
 from ..geometry.frenet import advance_abscissa
 from ..geometry.path import Path
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
-from .base import Command, Observation
+from .base import Command, Observation, sanitize
 from .laws import FrameState, frame_signals, frame_terms, initial_abscissa
 
 
@@ -51,6 +51,7 @@ class UserOnly:
         return FrameState(initial_abscissa(self.path, batch, observation))
 
     def step(self, state: FrameState, obs: Observation, dt: float) -> tuple[FrameState, Command]:
+        obs, _ = sanitize(obs)
         f = frame_terms(self.path, state.s, obs, self.approach)
         s_dot = obs.v * (np.cos(f.theta_tilde) + self.params.kappa_x * f.l_x)
         s_next = advance_abscissa(self.path, state.s, s_dot, dt)

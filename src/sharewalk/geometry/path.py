@@ -187,6 +187,10 @@ class Path:
         self._seg_dx = np.diff(self._x)
         self._seg_dy = np.diff(self._y)
         self._seg_len2 = np.maximum(self._seg_dx**2 + self._seg_dy**2, 1e-300)
+        # one row per sample for evaluation with a single gather:
+        # theta, kappa, dkappa, dkappa/2, kappa/2, dkappa/6, x, y
+        self._table = np.column_stack([self._th, self._k, self._dk, 0.5 * self._dk, 0.5 * self._k,
+                                       self._dk / 6.0, self._x, self._y])
 
     @classmethod
     def line(cls, start: ArrayLike, end: ArrayLike, **kw: float) -> Path:
@@ -293,19 +297,19 @@ class Path:
 
     def evaluate(self, s: ArrayLike) -> PathPoint:
         """Path quantities at arc lengths ``s`` [m] (any shape; clamped to [0, L])."""
-        s = np.minimum(np.maximum(np.asarray(s, dtype=float), 0.0), self.length)
-        i = np.searchsorted(self._s, s, side="right") - 1
-        i = np.minimum(i, self._last)
+        return self.evaluate_clamped(np.minimum(np.maximum(np.asarray(s, dtype=float), 0.0), self.length))
+
+    def evaluate_clamped(self, s: FloatArray) -> PathPoint:
+        """:meth:`evaluate` for abscissae already in [0, L] (the control-loop fast path)."""
+        i = np.minimum(np.searchsorted(self._s, s, side="right") - 1, self._last)
         h = s - self._s[i]
-        k0 = self._k[i]
-        dk = self._dk[i]
-        kappa = k0 + dk * h
-        theta = self._th[i] + h * (k0 + 0.5 * dk * h)
-        mid = self._th[i] + h * (0.5 * k0 + dk * h / 6.0)
-        km = h * (k0 + 0.5 * dk * h)  # heading change over the step
-        chord = h * (1.0 - km * km / 24.0)
-        return PathPoint(self._x[i] + chord * np.cos(mid), self._y[i] + chord * np.sin(mid),
-                         theta, kappa, dk)
+        row = self._table[i]
+        th0, k0, dk = row[..., 0], row[..., 1], row[..., 2]
+        dtheta = h * (k0 + row[..., 3] * h)
+        mid = th0 + h * (row[..., 4] + row[..., 5] * h)
+        chord = h - h * dtheta * dtheta * (1.0 / 24.0)  # chord of the local arc
+        return PathPoint(row[..., 6] + chord * np.cos(mid), row[..., 7] + chord * np.sin(mid),
+                         th0 + dtheta, k0 + dk * h, dk)
 
     def pose(self, s: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(x_d(s), y_d(s), theta_d(s))`` [m, m, rad]; ``theta_d`` is continuous in s."""
