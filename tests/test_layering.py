@@ -18,7 +18,8 @@ def test_core_imports_without_matplotlib():
         " 'vehicle': {'model': 'unicycle', 'pose': [0, 0.2, 0]}, 'user': {'model': 'straight'},"
         " 'controller': {'strategy': 'path_following'}, 'sim': {'duration_s': 1.0}})\n"
         "sharewalk.simulate(sc)\n"
-        "assert not any(m.startswith(('matplotlib', 'sharewalk.viz', 'sharewalk.cli', 'sharewalk.io')) for m in sys.modules)\n"
+        "outer = ('matplotlib', 'sharewalk.viz', 'sharewalk.cli', 'sharewalk.io')\n"
+        "assert not any(m.startswith(outer) for m in sys.modules)\n"
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
