@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from helpers import closed_loop
-from sharewalk.control import AttitudeLaw, AttitudeLawParams, FrameState
+from sharewalk.control import AttitudeLaw, AttitudeLawParams, FrameState, Observation
 from sharewalk.geometry import Path, dynamic_frame_rates, frame_coordinates, static_frame_rates
 
 
@@ -75,3 +75,21 @@ def test_static_rates_singular_at_curvature_centre():
     s_dot, _, _ = static_frame_rates(np.array([0.5]), np.array([2.0]), np.array([0.0]),
                                      np.array([1.0]), np.array([0.0]))
     assert not np.isfinite(s_dot[0])
+
+
+def test_dynamic_frame_does_not_jump_near_the_curvature_centre():
+    """Fig 2.6: crossing the centre of an arc, the closest point jumps along the path, but
+    the dynamic frame's s, integrated from (4.7), moves at most |s_dot| dt per step."""
+    path = Path.arc([0, 0], 2.0, -np.pi / 2, 1.5 * np.pi)
+    law = AttitudeLaw(path)
+    dt = 0.007
+    xs = np.linspace(-0.3, 0.3, 200)  # a walker sliding past the centre at 1 m/s
+    state = FrameState(np.array([1.0]))
+    s_dyn, s_static = [], []
+    for x in xs:
+        obs = Observation(0.0, np.array([x]), np.array([0.0]), np.array([0.0]), np.ones(1), np.zeros(1))
+        state, _ = law.step(state, obs, dt)
+        s_dyn.append(state.s[0])
+        s_static.append(float(path.project(x, 0.0).s))
+    assert np.max(np.abs(np.diff(s_static))) > 1.0  # the static frame jumps
+    assert np.max(np.abs(np.diff(s_dyn))) < 3.0 * dt  # |s_dot| <= v (1 + kappa_x |l_x|) with |l_x| <= 2

@@ -4,10 +4,11 @@ At every step ``k`` (time ``t = k dt``):
 
 1. the static Frenet frame of the true pose is computed (closest point, for metrics and
    end-of-path detection) and walkers that reached the end or collided stop;
-2. the user perceives the true pose and decides ``(v, omega)``;
-3. the controller observes the pose (truth, or an estimator's) and the measured
-   velocities of the previous step and returns its command; hybrid jumps happen inside
-   its ``step``, so they are evaluated every step;
+2. the user perceives the true pose and the cues of the devices (the actuator commands
+   applied in the previous step, e.g. a vibrating bracelet) and decides ``(v, omega)``;
+3. the controller observes the pose (truth, or an estimator's with its covariance) and
+   the measured velocities of the previous step and returns its command; hybrid jumps
+   happen inside its ``step``, so they are evaluated every step;
 4. the command goes through an optional pure actuation delay;
 5. the walker plant integrates one step.
 
@@ -74,7 +75,7 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
                      pose: ArrayLike2D, settings: SimSettings | None = None, *,
                      seed: int | np.random.SeedSequence = 0, world: World | None = None,
                      monitor_approach_gain: float = DEFAULT_APPROACH_GAIN,
-                     walker_offset: int = 0,
+                     walker_offset: int = 0, estimator: Any = None,
                      progress: Callable[[float], None] | None = None,
                      info: dict[str, Any] | None = None) -> Result:
     """Simulate a batch of walkers on one path.
@@ -95,6 +96,11 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         Obstacles for clearance and collisions.
     monitor_approach_gain : float
         ``k`` of the approaching angle used for the logged static-frame ``e_theta``.
+    estimator : optional
+        A pose estimator (``init(batch, pose, seed, walker_offset)``, ``step(state, motion,
+        dt)``, ``observe(state, t, v, omega)``) whose estimate and covariance the
+        controller sees instead of the truth (e.g.
+        :class:`~sharewalk.localization.OdometryEstimator`). Users always see the truth.
     progress : callable, optional
         Called with the simulated fraction in [0, 1] about a hundred times per run.
     """
@@ -113,9 +119,11 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     zeros = np.zeros(batch)
     obs0 = observe(0.0, state, zeros, zeros)
     user_state = user.init(batch, seed, obs0, walker_offset=walker_offset)
-    ctrl_state = controller.init(batch, obs0)
+    est_state = None if estimator is None else estimator.init(batch, pose, seed, walker_offset)
+    ctrl_state = controller.init(batch, obs0 if estimator is None else estimator.observe(est_state, 0.0, zeros, zeros))
     delay: deque[Command] = deque()
     passive = Command.passive(batch)
+    cues: dict[str, FloatArray] = {}
 
     active = np.ones(batch, dtype=bool)
     completed = np.zeros(batch, dtype=bool)
@@ -149,9 +157,10 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
             break
 
         obs_true = observe(t, state, v_meas, omega_meas)
-        user_state, intent = user.step(user_state, obs_true, dt)
+        user_state, intent = user.step(user_state, obs_true, dt, cues)
         intent = type(intent)(np.where(active, intent.v, 0.0), np.where(active, intent.omega, 0.0))
-        ctrl_state, command = controller.step(ctrl_state, obs_true, dt)
+        obs_ctrl = obs_true if est_state is None else estimator.observe(est_state, t, v_meas, omega_meas)
+        ctrl_state, command = controller.step(ctrl_state, obs_ctrl, dt)
         applied = command
         if settings.delay_steps:
             delay.append(command)
@@ -176,7 +185,15 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
                 row["ctrl." + key] = val
             for key, val in applied.actuators.items():
                 row["act." + key] = val
+            if est_state is not None:
+                row["est.x"], row["est.y"], row["est.theta"] = obs_ctrl.x, obs_ctrl.y, obs_ctrl.theta
+                if obs_ctrl.covariance is not None:
+                    row["est.sigma_xy"] = np.sqrt(obs_ctrl.covariance[:, 0, 0] + obs_ctrl.covariance[:, 1, 1])
+                    row["est.sigma_theta"] = np.sqrt(obs_ctrl.covariance[:, 2, 2])
             log.append(row)
+        if est_state is not None:
+            est_state = estimator.step(est_state, motion, dt)
+        cues = applied.actuators  # what the devices do now, felt by the user next step
         state = new_state
         v_meas, omega_meas = motion.v, motion.omega
         if progress is not None and k % report_every == 0:

@@ -31,6 +31,7 @@ from ..control.approach import DEFAULT_APPROACH_GAIN
 from ..control.laws import AttitudeLaw, AttitudeLawParams, SoetantoLaw, SoetantoParams
 from ..control.strategies import UserOnly, UserOnlyParams
 from ..geometry.path import Path, PathError
+from ..localization.odometry import OdometryEstimator, OdometryParams
 from ..models.walkers import WALKERS, Walker, WalkerGeometry
 from ..users.speed import SPEED_PROFILES
 from ..users.steering import STEERING_BEHAVIOURS
@@ -206,6 +207,7 @@ class Scenario:
     batch: int
     world: World | None
     monitor_approach_gain: float
+    estimator: Any = None
     source: str | None = None
     raw: dict[str, Any] = dataclasses.field(default_factory=dict)
 
@@ -213,7 +215,10 @@ class Scenario:
         return dataclasses.replace(self, **changes)
 
 
-_SECTIONS = ("sim", "path", "vehicle", "user", "controller", "map")
+_SECTIONS = ("sim", "path", "vehicle", "user", "controller", "map", "localization")
+
+#: ``[localization] model``: what pose the controller sees.
+ESTIMATORS = {"truth": None, "odometry": OdometryParams}
 
 
 def _section(data: dict[str, Any], name: str, problems: list, required: bool = True) -> dict[str, Any]:
@@ -313,6 +318,18 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
         except ValidationError as exc:
             problems.extend(_pydantic_problems(exc, ("map",)))
 
+    # [localization]
+    estimator = None
+    sec = _section(data, "localization", problems, required=False)
+    if sec:
+        kind = _select(sec, "model", ESTIMATORS, ("localization",), problems, default="truth")
+        if kind == "odometry":
+            est_params = build_params(OdometryParams, sec, ("localization",), problems)
+            if est_params is not None and geometry is not None:
+                estimator = OdometryEstimator(geometry, est_params)
+        elif kind == "truth" and sec:
+            problems.extend((f"localization.{k}", "unknown key") for k in sec)
+
     # [controller]
     sec = _section(data, "controller", problems)
     strategy = _select(sec, "strategy", STRATEGIES, ("controller",), problems)
@@ -329,7 +346,7 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
     return Scenario(path=path, walker=walker, user=SimulatedUser(path, speed, steering),
                     controller=controller, strategy=strategy or "", pose=pose, settings=settings,
                     seed=seed, batch=batch, world=world, monitor_approach_gain=approach,
-                    source=source, raw=data)
+                    estimator=estimator, source=source, raw=data)
 
 
 def _compatibility(strategy: str, controller: Any, walker: Walker) -> list[tuple[str, str]]:
@@ -370,4 +387,4 @@ def simulate(scenario: Scenario, *, seed: int | None = None, batch: int | None =
                             pose, scenario.settings,
                             seed=scenario.seed if seed is None else int(seed),
                             world=scenario.world, monitor_approach_gain=scenario.monitor_approach_gain,
-                            progress=progress, info=info)
+                            estimator=scenario.estimator, progress=progress, info=info)

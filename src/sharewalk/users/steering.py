@@ -1,11 +1,13 @@
 """Steering behaviours of simulated users: the angular velocity they apply while they
-hold the authority. ``init(batch, noise, observation)`` / ``step(state, observation, v,
-dt, noise) -> (state, omega)``.
+hold the authority. ``init(batch, path, noise, observation)`` / ``step(state,
+observation, dt, noise, cues) -> (state, omega)``; ``cues`` maps device names (e.g. a
+bracelet) to what they signal, for behaviours that respond to them.
 """
 
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,8 +31,8 @@ class StraightSteering:
     def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> None:
         return None
 
-    def step(self, state: None, obs: Observation, dt: float,
-             noise: NormalStream) -> tuple[None, FloatArray]:
+    def step(self, state: None, obs: Observation, dt: float, noise: NormalStream,
+             cues: Mapping[str, Any] | None = None) -> tuple[None, FloatArray]:
         return None, np.zeros_like(obs.x)
 
 
@@ -61,8 +63,8 @@ class DriftSteering:
     def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> FloatArray:
         return np.full(batch, self.bias)
 
-    def step(self, state: FloatArray, obs: Observation, dt: float,
-             noise: NormalStream) -> tuple[FloatArray, FloatArray]:
+    def step(self, state: FloatArray, obs: Observation, dt: float, noise: NormalStream,
+             cues: Mapping[str, Any] | None = None) -> tuple[FloatArray, FloatArray]:
         a = math.exp(-dt / self.tau)
         omega = self.bias + a * (state - self.bias) + self.sigma * math.sqrt(1.0 - a * a) * noise.next()
         return omega, omega
@@ -89,8 +91,8 @@ class FollowSteering:
         law = self._law(path)
         return (law, law.init(batch, obs))
 
-    def step(self, state: Any, obs: Observation, dt: float,
-             noise: NormalStream) -> tuple[Any, FloatArray]:
+    def step(self, state: Any, obs: Observation, dt: float, noise: NormalStream,
+             cues: Mapping[str, Any] | None = None) -> tuple[Any, FloatArray]:
         law, law_state = state
         law_state, cmd = law.step(law_state, obs, dt)
         return (law, law_state), cmd.omega

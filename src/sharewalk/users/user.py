@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -33,8 +34,11 @@ class SimulatedUser:
         return UserState(self.speed.init(batch),
                          self.steering.init(batch, self.path, noise, observation), noise)
 
-    def step(self, state: UserState, obs: Observation, dt: float) -> tuple[UserState, UserIntent]:
+    def step(self, state: UserState, obs: Observation, dt: float,
+             cues: Mapping[str, Any] | None = None) -> tuple[UserState, UserIntent]:
+        """One decision. ``cues`` are the device commands the person feels (keyed by
+        actuator name, e.g. a bracelet), passed on to the steering behaviour."""
         batch = len(obs.x)
         speed_state, v = self.speed.step(state.speed, obs.t, dt, batch)
-        steer_state, omega = self.steering.step(state.steering, obs, dt, state.noise)
+        steer_state, omega = self.steering.step(state.steering, obs, dt, state.noise, cues or {})
         return UserState(speed_state, steer_state, state.noise), UserIntent(v, omega)

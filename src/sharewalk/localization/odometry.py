@@ -1,0 +1,128 @@
+"""Wheel odometry of thesis §3.2 with its error covariance, as a pose estimator.
+
+The rear-wheel encoders measure the wheel rotations ``Delta phi_R``, ``Delta phi_L`` in
+each sampling interval; the displacement and rotation are
+``Delta s = r (Delta phi_R + Delta phi_L) / 2`` and
+``Delta theta = r (Delta phi_R - Delta phi_L) / b``, and the pose is integrated with the
+second-order Runge-Kutta scheme:
+``x+ = x + Delta s cos(theta + Delta theta / 2)`` (likewise ``y``),
+``theta+ = theta + Delta theta``.
+
+The covariance ``P`` of (3.1) is propagated as in the prediction step of an extended
+Kalman filter, ``P+ = F P F^T + G Q G^T``, with ``Q`` the covariance of the wheel
+rotation errors. Without absolute measurements (landmarks, chapter 8) it grows without
+bound, which is what the probabilistic authority sharing of chapter 8 reacts to.
+
+Encoder errors are modelled as a random walk in the distance each wheel rolls: a
+standard deviation of ``sigma_wheel`` metres per wheel revolution (13 mm in §8.5), so
+the variance of one step's wheel travel ``d`` is ``sigma_wheel^2 |d| / (2 pi r)``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._params import param, validate
+from ..control.base import Observation
+from ..models.walkers import Motion, WalkerGeometry
+from ..users.noise import NormalStream, walker_seeds
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, kw_only=True)
+class OdometryParams:
+    """Encoder uncertainty and initial pose uncertainty of the odometry."""
+
+    sigma_wheel: float = param(0.013, unit="m", symbol="", source="§8.5 (13 mm per wheel revolution)",
+                               doc="std of a wheel's rolled distance per revolution", ge=0.0)
+    sigma_position0: float = param(0.0, unit="m", symbol="", source="chosen",
+                                   doc="initial position std (0: the start pose is known)", ge=0.0)
+    sigma_heading0: float = param(0.0, unit="rad", symbol="", source="chosen",
+                                  doc="initial heading std", ge=0.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+class OdometryState(NamedTuple):
+    x: FloatArray
+    y: FloatArray
+    theta: FloatArray
+    P: FloatArray  # (B, 3, 3) covariance of (x, y, theta), (3.1)
+    noise: NormalStream
+
+
+def odometry_update(x: FloatArray, y: FloatArray, theta: FloatArray, P: FloatArray,
+                    dphi_r: FloatArray, dphi_l: FloatArray, var_r: FloatArray, var_l: FloatArray,
+                    r: float, b: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """One odometry step of §3.2 and its covariance propagation (vectorized)."""
+    ds = 0.5 * r * (dphi_r + dphi_l)
+    dth = r * (dphi_r - dphi_l) / b
+    mid = theta + 0.5 * dth
+    c, s = np.cos(mid), np.sin(mid)
+    n = len(x)
+    F = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+    F[:, 0, 2] = -ds * s
+    F[:, 1, 2] = ds * c
+    # d(x, y, theta) / d(dphi_r, dphi_l)
+    G = np.empty((n, 3, 2))
+    for j, sign in ((0, 1.0), (1, -1.0)):
+        d_ds = 0.5 * r
+        d_dth = sign * r / b
+        G[:, 0, j] = d_ds * c - ds * s * 0.5 * d_dth
+        G[:, 1, j] = d_ds * s + ds * c * 0.5 * d_dth
+        G[:, 2, j] = d_dth
+    Q = np.zeros((n, 2, 2))
+    Q[:, 0, 0] = var_r
+    Q[:, 1, 1] = var_l
+    P_next = F @ P @ F.transpose(0, 2, 1) + G @ Q @ G.transpose(0, 2, 1)
+    P_next = 0.5 * (P_next + P_next.transpose(0, 2, 1))  # keep it symmetric
+    return x + ds * c, y + ds * s, theta + dth, P_next
+
+
+class OdometryEstimator:
+    """Dead reckoning from noisy rear-wheel encoders (§3.2), with covariance.
+
+    ``init(batch, pose, seed)`` / ``step(state, motion, dt) -> state`` /
+    ``observe(state, t, v, omega) -> Observation`` (pose and covariance for the
+    controller). The measured wheel rotations are the true ones plus the encoder error.
+    """
+
+    def __init__(self, geometry: WalkerGeometry | None = None, params: OdometryParams | None = None) -> None:
+        self.geometry = geometry or WalkerGeometry()
+        self.params = params or OdometryParams()
+
+    def init(self, batch: int, pose: FloatArray, seed: int | np.random.SeedSequence = 0,
+             walker_offset: int = 0) -> OdometryState:
+        pose = np.asarray(pose, dtype=float).reshape(batch, 3)
+        root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
+        # a stream of its own, independent of the user's
+        noise = NormalStream(walker_seeds(np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key + (2**31,)),
+                                          batch, walker_offset))
+        p = self.params
+        P = np.zeros((batch, 3, 3))
+        P[:, 0, 0] = P[:, 1, 1] = p.sigma_position0**2
+        P[:, 2, 2] = p.sigma_heading0**2
+        return OdometryState(pose[:, 0].copy(), pose[:, 1].copy(), pose[:, 2].copy(), P, noise)
+
+    def step(self, state: OdometryState, motion: Motion, dt: float) -> OdometryState:
+        g = self.geometry
+        r, b = g.wheel_radius, g.axle_length
+        d_r = (motion.v + 0.5 * b * motion.omega) * dt  # distance rolled by each wheel [m]
+        d_l = (motion.v - 0.5 * b * motion.omega) * dt
+        k = self.params.sigma_wheel**2 / (2.0 * math.pi * r)  # variance per metre rolled
+        var_r, var_l = k * np.abs(d_r), k * np.abs(d_l)
+        meas_r = d_r + np.sqrt(var_r) * state.noise.next()
+        meas_l = d_l + np.sqrt(var_l) * state.noise.next()
+        x, y, th, P = odometry_update(state.x, state.y, state.theta, state.P, meas_r / r, meas_l / r,
+                                      var_r / r**2, var_l / r**2, r, b)
+        return OdometryState(x, y, th, P, state.noise)
+
+    def observe(self, state: OdometryState, t: float, v: FloatArray, omega: FloatArray) -> Observation:
+        return Observation(t, state.x, state.y, state.theta, v, omega, state.P)
