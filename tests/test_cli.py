@@ -117,3 +117,15 @@ def test_console_script_help_and_exit_codes(tmp_path):
     p = subprocess.run(cmd + ["run", str(bad), "--out", str(tmp_path / "o")], capture_output=True, text=True,
                        env={**os.environ, "SHAREWALK_DEBUG": ""})
     assert p.returncode == 2 and "controller.kappa" in p.stderr and "Traceback" not in p.stderr
+
+
+def test_params_lists_every_group_with_defaults(capsys):
+    assert main(["params", "--json"]) == 0
+    groups = json.loads(capsys.readouterr().out)
+    keys = {(g["section"], r["key"]): r for g in groups for r in g["keys"]}
+    assert keys[("sim", "dt_s")]["default"] == 0.007
+    assert keys[("controller", "kappa")]["default"] == 4.0
+    assert keys[("vehicle", "max_steering_deg")]["default"] == pytest.approx(60.0)
+    assert keys[("user.speed", "frequency_hz")]["default"] == 0.3
+    assert main(["params"]) == 0
+    assert "[controller]" in capsys.readouterr().out

@@ -17,6 +17,7 @@ from pathlib import Path as FsPath
 from typing import Any
 
 from rich.console import Console
+from rich.markup import escape
 from rich.table import Table
 
 from . import __version__
@@ -55,7 +56,35 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--batch", type=int, default=None, help="override [sim] batch (walkers)")
     run.add_argument("--json", action="store_true",
                      help="print only the metrics, as one JSON object, on stdout")
+    params = sub.add_parser("params", help="list every scenario key with its default, unit and "
+                                           "thesis source")
+    params.add_argument("--json", action="store_true", help="print the list as one JSON object")
     return p
+
+
+def cmd_params(args: argparse.Namespace) -> int:
+    from .io.outputs import json_ready
+    from .sim.scenario import describe_keys, parameter_groups
+
+    groups = [(section, selector, describe_keys(cls)) for section, selector, cls in parameter_groups()]
+    if args.json:
+        sys.stdout.write(json.dumps(json_ready([{"section": s, "selector": sel, "keys": rows}
+                                                for s, sel, rows in groups])) + "\n")
+        return EXIT_OK
+    for section, selector, rows in groups:
+        table = Table(title=escape(f"[{section}] {selector}".strip()), title_justify="left")
+        table.add_column("key", no_wrap=True)
+        table.add_column("default", no_wrap=True)
+        table.add_column("unit", no_wrap=True)
+        table.add_column("symbol / source")
+        table.add_column("description")
+        for r in rows:
+            d = r["default"]
+            source = " ".join(x for x in (r["symbol"], r["source"]) if x)
+            table.add_row(r["key"], f"{d:g}" if isinstance(d, float) else escape(str(d)), r["unit"],
+                          escape(source), escape(r["doc"]))
+        out_console.print(table)
+    return EXIT_OK
 
 
 def _progress(enabled: bool) -> tuple[Callable[[float], None] | None, Callable[[], None]]:
@@ -163,7 +192,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_OK
     try:
-        return {"run": cmd_run, "demo": cmd_demo}[args.command](args)
+        return {"run": cmd_run, "demo": cmd_demo, "params": cmd_params}[args.command](args)
     except ScenarioError as exc:
         err_console.print(f"error: invalid scenario\n{exc}", markup=False)
         return EXIT_INPUT

@@ -26,7 +26,7 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
-from .._params import ParameterError
+from .._params import ParameterError, param, validate
 from ..control.approach import DEFAULT_APPROACH_GAIN
 from ..control.laws import AttitudeLaw, AttitudeLawParams, SoetantoLaw, SoetantoParams
 from ..control.strategies import UserOnly, UserOnlyParams
@@ -191,6 +191,52 @@ STRATEGIES: dict[str, StrategyFactory] = {
 }
 
 
+@dataclass(frozen=True, kw_only=True)
+class RunOptions:
+    """``[sim]`` keys that are not simulation settings: the seed and the batch size."""
+
+    seed: int = param(0, unit="", symbol="", source="", doc="root seed of every random stream", ge=0)
+    batch: int = param(1, unit="", symbol="", source="", doc="walkers simulated at once (Monte Carlo)", ge=1)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+#: Parameter classes behind each strategy's keys (for documentation: ``sharewalk params``).
+STRATEGY_PARAMS: dict[str, list[tuple[str, type]]] = {
+    "none": [("", UserOnlyParams)],
+    "path_following": [('law = "attitude"', AttitudeLawParams), ('law = "soetanto"', SoetantoParams)],
+}
+
+
+def parameter_groups() -> list[tuple[str, str, type]]:
+    """``(section, selector, parameter class)`` for every group of scenario keys."""
+    groups: list[tuple[str, str, type]] = [("sim", "", RunOptions), ("sim", "", SimSettings),
+                                           ("vehicle", "", WalkerGeometry)]
+    groups += [("user", f'model = "{n}"', c) for n, c in STEERING_BEHAVIOURS.items()]
+    groups += [("user.speed", f'profile = "{n}"', c) for n, c in SPEED_PROFILES.items()]
+    for name, entries in STRATEGY_PARAMS.items():
+        groups += [("controller", f'strategy = "{name}"' + (f", {sel}" if sel else ""), c) for sel, c in entries]
+    groups += [("localization", 'model = "odometry"', OdometryParams)]
+    return groups
+
+
+def describe_keys(cls: type) -> list[dict[str, Any]]:
+    """One row per scenario key of a parameter class: key, default (config units), unit,
+    thesis symbol, source and description."""
+    rows = []
+    for f in dataclasses.fields(cls):
+        meta = f.metadata
+        default = f.default
+        unit = meta.get("unit", "")
+        if _is_angle(f):
+            default, unit = math.degrees(default), "deg"
+        rows.append({"key": config_key(f), "default": default, "unit": unit,
+                     "symbol": meta.get("symbol", ""), "source": meta.get("source", ""),
+                     "doc": meta.get("doc", "")})
+    return rows
+
+
 # ---------------------------------------------------------------- scenario
 @dataclass(frozen=True)
 class Scenario:
@@ -233,15 +279,6 @@ def _section(data: dict[str, Any], name: str, problems: list, required: bool = T
     return dict(sec)
 
 
-def _int_key(sec: dict[str, Any], key: str, loc: str, default: int, minimum: int,
-             problems: list) -> int:
-    val = sec.pop(key, default)
-    if isinstance(val, bool) or not isinstance(val, int) or val < minimum:
-        problems.append((f"{loc}.{key}", f"expected an integer >= {minimum}, got {val!r}"))
-        return default
-    return val
-
-
 def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
     """Validate a scenario given as a dict (the parsed TOML) and build its objects."""
     problems: list[tuple[str, str]] = []
@@ -253,9 +290,12 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
 
     # [sim]
     sim = _section(data, "sim", problems, required=False)
-    seed = _int_key(sim, "seed", "sim", 0, 0, problems)
-    batch = _int_key(sim, "batch", "sim", 1, 1, problems)
-    settings = build_params(SimSettings, sim, ("sim",), problems) or SimSettings()
+    run_keys = {config_key(f) for f in dataclasses.fields(RunOptions)}
+    run = build_params(RunOptions, {k: v for k, v in sim.items() if k in run_keys}, ("sim",), problems)
+    run = run or RunOptions()
+    seed, batch = run.seed, run.batch
+    settings = build_params(SimSettings, {k: v for k, v in sim.items() if k not in run_keys}, ("sim",),
+                            problems) or SimSettings()
 
     # [path]
     path = None
