@@ -105,6 +105,7 @@ def test_demo_writes_the_four_files_and_both_strategies(tmp_path, capsys):
     assert metrics["none"]["robot_authority_fraction"] == 0.0
     # the robot keeps the walker on the path; the drifting user alone does not
     assert metrics["path_following"]["mean_abs_lateral_error_m"] < metrics["none"]["mean_abs_lateral_error_m"]
+    assert metrics["none"]["collisions"] == 1 and metrics["path_following"]["collisions"] == 0
     for name in ("metrics.json", "log.npz", "trajectory.png", "errors.png"):
         assert (out / name).stat().st_size > 0
 

@@ -50,6 +50,8 @@ def plot_trajectory(results: Result | Sequence[Result], labels: Sequence[str] | 
                                np.array([[0.12, 0.47, 0.71]]))
             ax.add_collection(LineCollection(segs, colors=colours, lw=1.6))
             ax.plot(w["x"][0], w["y"][0], "g^", ms=7)
+            if r.per_walker[i]["collisions"]:
+                ax.plot(w["x"][-1], w["y"][-1], "rX", ms=10, label="collision" if i == 0 else None)
         ax.plot([], [], color=USER_COLOUR, lw=2, label="user in control")
         ax.plot([], [], color=ROBOT_COLOUR, lw=2, label="robot in control")
         m = r.metrics
