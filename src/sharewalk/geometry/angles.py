@@ -6,6 +6,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 _TWO_PI = 2.0 * np.pi
+# np.remainder can round up to exactly 2 pi for tiny negative arguments; capping it just
+# below keeps the result strictly above -pi without a comparison and a select.
+_BELOW_TWO_PI = np.nextafter(_TWO_PI, 0.0)
 
 
 def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
@@ -13,10 +16,7 @@ def wrap_angle(angle: ArrayLike) -> NDArray[np.float64]:
 
     Vectorized; ``-pi`` maps to ``+pi`` so that the result is unique.
     """
-    a = np.asarray(angle, dtype=float)
-    r = np.pi - np.mod(np.pi - a, _TWO_PI)
-    # np.mod can round to exactly 2*pi for tiny negative arguments.
-    return np.where(r <= -np.pi, r + _TWO_PI, r)
+    return np.pi - np.minimum(np.remainder(np.pi - np.asarray(angle, dtype=float), _TWO_PI), _BELOW_TWO_PI)
 
 
 def angle_diff(beta: ArrayLike, alpha: ArrayLike) -> NDArray[np.float64]:
