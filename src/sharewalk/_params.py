@@ -35,12 +35,14 @@ def param(
     lt: float | None = None,
     le: float | None = None,
     choices: tuple[Any, ...] | None = None,
+    degrees: bool = False,
 ) -> Any:
     """Declare a parameter field with its unit [SI], thesis symbol and source.
 
     ``gt``/``ge``/``lt``/``le`` are bounds checked by :func:`validate`; ``choices``
     restricts a string field. A field with ``unit="rad"`` is exposed in scenario files
-    in degrees, under the key ``<name>_deg``.
+    in degrees, under the key ``<name>_deg``; a ``unit="rad/s"`` field with
+    ``degrees=True`` is exposed in degrees per second, under ``<name>_dps``.
     """
     meta = {
         "unit": unit,
@@ -52,6 +54,7 @@ def param(
         "lt": lt,
         "le": le,
         "choices": choices,
+        "degrees": degrees,
     }
     if isinstance(default, (list, dict, set)):
         raise TypeError("mutable defaults are not allowed; use a tuple")

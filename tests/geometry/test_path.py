@@ -136,6 +136,17 @@ def test_projection_near_a_hairpin_picks_the_closer_branch():
 def test_static_projection_at_curvature_centre_is_ill_defined():
     # Fig 2.6: near the centre of an arc, a tiny move makes the closest point jump
     p = Path.arc([0, 0], 2.0, -np.pi / 2, 1.5 * np.pi)
-    a = p.project(1e-3, 0.0).s
-    b = p.project(-1e-3, 0.0).s
-    assert abs(a - b) > 2.0  # jumped by more than a metre of path for 2 mm of motion
+    a = p.project(0.05, 0.0).s
+    b = p.project(-0.05, 0.0).s
+    assert abs(a - b) > 5.0  # jumped by 6 m of path for 10 cm of motion
+
+
+def test_projection_ties_resolve_to_the_start_of_a_closed_path():
+    square = Path.from_waypoints([[0, 0], [5, 0], [5, 5], [0, 5], [0, 0]])
+    assert square.project(0.0, 0.0).s == pytest.approx(0.0, abs=1e-6)
+
+
+@pytest.mark.parametrize("heading", [float("nan"), float("inf")])
+def test_non_finite_start_heading_is_rejected(heading):
+    with pytest.raises(PathError, match="heading"):
+        Path.from_waypoints([[0, 0], [4, 1], [8, 0]], start_heading=heading)

@@ -85,7 +85,9 @@ def check_approach_angle(delta: Callable[[FloatArray], FloatArray], *, extent: f
         raise ValueError("approaching angle must satisfy delta(0) = 0")
     if not np.allclose(d, -d[::-1], atol=1e-12):
         raise ValueError("approaching angle must be odd")
-    if not np.all(np.diff(d) < 0):
+    slope = np.diff(d)
+    saturated = np.abs(d[1:]) >= 0.5 * np.pi * (1.0 - 1e-12)  # tanh rounds to 1 in floating point
+    if not np.all((slope < 0) | ((slope <= 0) & saturated)):
         raise ValueError("approaching angle must be strictly decreasing (delta(l) l < 0)")
-    if not np.all(np.abs(d) < 0.5 * np.pi):
+    if not np.all(np.abs(d) <= 0.5 * np.pi):
         raise ValueError("approaching angle must satisfy |delta| < pi/2")

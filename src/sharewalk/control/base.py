@@ -69,10 +69,11 @@ class Command:
     signals: Mapping[str, FloatArray] = field(default_factory=dict)
 
     @staticmethod
-    def passive(batch: int) -> Command:
-        """The command of an inactive robot: no authority, no request."""
+    def passive(batch: int, devices: tuple[str, ...] = ()) -> Command:
+        """The command of an inactive robot: no authority, no request, every named device
+        (brakes, bracelets...) released."""
         z = np.zeros(batch)
-        return Command(authority=z, omega=z)
+        return Command(authority=z, omega=z, actuators={name: z for name in devices})
 
 
 def sanitize(obs: Observation) -> tuple[Observation, NDArray[np.bool_] | None]:

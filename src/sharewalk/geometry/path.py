@@ -35,6 +35,12 @@ FloatArray = NDArray[np.float64]
 #: Default distance between path samples [m]. 2 cm keeps chord errors below 1e-6 m on
 #: curvatures up to 2 1/m while a 50 m path needs only 2 500 samples.
 DEFAULT_SPACING_M = 0.02
+#: Most samples a path may have (bounds memory: a 100 km path at 2 cm).
+MAX_SAMPLES = 5_000_000
+#: Candidates of a projection this far apart along the path are different branches [m].
+BRANCH_GAP_M = 0.5
+#: Closer waypoints are treated as a mistake (they make tiny loops in a spline) [m].
+MIN_WAYPOINT_GAP_M = 1e-3
 
 
 class PathError(ValueError):
@@ -132,6 +138,10 @@ class Path:
             raise PathError("a path needs at least one piece")
         if not (spacing > 0 and math.isfinite(spacing)):
             raise PathError(f"sample spacing must be a positive number of metres, got {spacing!r}")
+        total = sum(p.length for p in pieces if math.isfinite(p.length))
+        if total / spacing > MAX_SAMPLES:
+            raise PathError(f"the path is {total:.4g} m long: more than {MAX_SAMPLES} samples at a "
+                            f"{spacing:g} m spacing")
         for p in pieces:
             vals = (p.x0, p.y0, p.theta0, p.kappa0, p.dkappa, p.length)
             if not all(math.isfinite(v) for v in vals):
@@ -247,16 +257,14 @@ class Path:
         """
         pts = _check_waypoints(waypoints)
         n = len(pts)
+        _check_heading(start_heading)
         if headings is not None:
-            th = np.asarray(headings, dtype=float)
+            th = np.array(headings, dtype=float)
             if th.shape != (n,) or not np.all(np.isfinite(th)):
                 raise PathError(f"headings must be {n} finite angles")
         else:
             th = _library_headings(pts)
-            if start_heading is not None:
-                th[0] = start_heading
         if start_heading is not None:
-            th = th.copy()
             th[0] = start_heading
         import Clothoids
 
@@ -278,6 +286,7 @@ class Path:
         """Two waypoints make a straight segment exactly (unless ``start_heading`` [rad]
         differs from its direction); more make the G1 clothoid spline."""
         pts = _check_waypoints(waypoints)
+        _check_heading(start_heading)
         if len(pts) == 2:
             d = pts[1] - pts[0]
             direction = math.atan2(d[1], d[0])
@@ -334,13 +343,16 @@ class Path:
 
     # ---------------------------------------------------------------- projection
     def project(self, x: ArrayLike, y: ArrayLike, candidates: int = 16,
-                newton_steps: int = 2) -> Projection:
+                newton_steps: int = 2, tie_tolerance: float = 1e-3) -> Projection:
         """Closest point of the path to the points ``(x, y)`` [m]: the static Frenet frame.
 
         Global search, then local refinement: the ``candidates`` nearest samples (k-d
         tree) each propose their two adjacent chords; the best chord projection is then
         refined by Newton steps on the exact curve. Near a sharp bend the candidates
         cover both branches, so the true closest branch is found.
+
+        Candidates within ``tie_tolerance`` [m] of the closest distance count as ties,
+        resolved towards the smallest ``s`` (the start of a closed path, not its end).
 
         At the curvature centre of an arc (Fig 2.6, ``1 - c(s) l = 0``) every arc point
         is equally close: the static frame is then ill-defined and this function returns
@@ -366,8 +378,14 @@ class Path:
         ex = dx - t * self._seg_dx[seg]
         ey = dy - t * self._seg_dy[seg]
         d2 = ex * ex + ey * ey
-        best = np.argmin(d2, axis=1)
+        # among (nearly) equally close candidates take the earliest along the path, so that
+        # a walker at the start of a closed or self-approaching path is placed at its start
+        s_cand = self._s[seg] + t * (self._s[seg + 1] - self._s[seg])
         rows = np.arange(len(px))
+        best = np.argmin(d2, axis=1)
+        near = d2 <= (np.sqrt(d2[rows, best])[:, None] + tie_tolerance) ** 2
+        earlier = near & (s_cand < s_cand[rows, best][:, None] - BRANCH_GAP_M)
+        best = np.where(earlier.any(axis=1), np.argmin(np.where(earlier, s_cand, np.inf), axis=1), best)
         bseg = seg[rows, best]
         s = self._s[bseg] + t[rows, best] * (self._s[bseg + 1] - self._s[bseg])
         s = self.refine(px, py, s, newton_steps)
@@ -434,10 +452,15 @@ def _check_waypoints(waypoints: ArrayLike) -> FloatArray:
     if not np.all(np.isfinite(pts)):
         raise PathError("waypoints must be finite numbers")
     gaps = np.hypot(*np.diff(pts, axis=0).T)
-    if np.any(gaps < 1e-6):
-        k = int(np.argmax(gaps < 1e-6))
-        raise PathError(f"waypoints {k} and {k + 1} coincide")
+    if np.any(gaps < MIN_WAYPOINT_GAP_M):
+        k = int(np.argmax(gaps < MIN_WAYPOINT_GAP_M))
+        raise PathError(f"waypoints {k} and {k + 1} coincide (closer than {MIN_WAYPOINT_GAP_M * 1000:g} mm)")
     return pts
+
+
+def _check_heading(heading: float | None) -> None:
+    if heading is not None and not math.isfinite(heading):
+        raise PathError(f"the start heading must be a finite angle, got {heading!r}")
 
 
 def _library_headings(pts: FloatArray) -> FloatArray:

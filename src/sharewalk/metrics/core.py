@@ -32,8 +32,11 @@ def walker_metrics(log: dict[str, FloatArray], i: int, *, path_length: float, dt
     ``min_clearance`` is the smallest clearance the loop checked (including the check
     that stopped the walker), or ``None`` without obstacles.
     """
-    mask = log["active"][:, i] > 0.5 if "active" in log else np.ones(len(log["t"]), dtype=bool)
+    mask = log["active"][:, i] > 0.5 if "active" in log else np.zeros(0, dtype=bool)
     n = int(mask.sum())
+    if n == 0:  # stopped before its first step (at the path end, or inside an obstacle)
+        log = {k: np.zeros((0, i + 1)) for k in ("distance", "e_theta", "authority")}
+        mask = np.zeros(0, dtype=bool)
     dist = log["distance"][mask, i]
     e = np.abs(log["e_theta"][mask, i])
     auth = log["authority"][mask, i] > 0.0
@@ -51,6 +54,52 @@ def walker_metrics(log: dict[str, FloatArray], i: int, *, path_length: float, dt
         "collisions": int(bool(collided)),
         "min_clearance_m": None if min_clearance is None else _finite(min_clearance),
     }
+    out.update(device_metrics(log, mask, i, dt))
+    return out
+
+
+def _activations(active: NDArray[np.bool_]) -> int:
+    """Rising edges of a boolean series, counting one at the start if already active."""
+    if not len(active):
+        return 0
+    return int(np.count_nonzero(active[1:] & ~active[:-1])) + int(active[0])
+
+
+def _switches(values: FloatArray) -> int:
+    """Changes of a device command value, from the released state at t = 0."""
+    if not len(values):
+        return 0
+    return int(np.count_nonzero(np.diff(values) != 0)) + int(values[0] != 0)
+
+
+def device_metrics(log: dict[str, FloatArray], mask: NDArray[np.bool_], i: int, dt: float) -> dict[str, Any]:
+    """Metrics of the applied device commands (chapter 5):
+
+    ``braking_actions`` (times a brake engaged), ``braking_time_s``,
+    ``mean_braking_time_s`` (their ratio, Table 5.1), ``brake_time_fraction``,
+    ``haptic_activations`` (times a bracelet started vibrating), ``haptic_time_fraction``
+    and ``actuator_switches`` (every change of a brake or bracelet command: the
+    chattering measure of Fig 5.2)."""
+    out: dict[str, Any] = {}
+    n = int(mask.sum())
+    switches = None
+    if "act.brake" in log:
+        sigma = log["act.brake"][mask, i]
+        braking = sigma != 0
+        actions = _activations(braking)
+        time = float(braking.sum() * dt)
+        out.update(braking_actions=actions, braking_time_s=time,
+                   mean_braking_time_s=time / actions if actions else 0.0,
+                   brake_time_fraction=float(braking.mean()) if n else 0.0)
+        switches = _switches(sigma)
+    if "act.bracelet" in log:
+        psi = log["act.bracelet"][mask, i]
+        vibrating = psi != 0
+        out.update(haptic_activations=_activations(vibrating),
+                   haptic_time_fraction=float(vibrating.mean()) if n else 0.0)
+        switches = (switches or 0) + _switches(psi)
+    if switches is not None:
+        out["actuator_switches"] = switches
     return out
 
 
@@ -63,7 +112,20 @@ def aggregate(per_walker: list[dict[str, Any]]) -> dict[str, Any]:
     def mean(key: str) -> float:
         return float(np.mean([m[key] for m in per_walker]))
     clear = [m["min_clearance_m"] for m in per_walker if m["min_clearance_m"] is not None]
-    return {
+    extra: dict[str, Any] = {}
+    first = per_walker[0]
+    for key in ("braking_actions", "haptic_activations", "actuator_switches"):
+        if key in first:
+            extra[key] = int(sum(m[key] for m in per_walker))
+    for key in ("braking_time_s",):
+        if key in first:
+            extra[key] = float(sum(m[key] for m in per_walker))
+    if "braking_actions" in extra:
+        extra["mean_braking_time_s"] = extra["braking_time_s"] / extra["braking_actions"] if extra["braking_actions"] else 0.0
+    for key in ("brake_time_fraction", "haptic_time_fraction"):
+        if key in first:
+            extra[key] = mean(key)
+    return extra | {
         "duration_s": float(max(m["duration_s"] for m in per_walker)),
         "path_length_m": per_walker[0]["path_length_m"],
         "completed": all(m["completed"] for m in per_walker),

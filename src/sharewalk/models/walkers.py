@@ -114,7 +114,10 @@ class Walker:
     """Base walker: a unicycle whose ``omega`` the robot imposes with its authority.
 
     ``omega = a omega_robot + (1 - a) omega_user`` with ``a`` the command's authority (0
-    or 1 for sharp allocation) and ``v`` the user's.
+    or 1 for sharp allocation) and ``v`` the user's. When the command carries a curvature
+    (laws linear in ``v``, such as (6.2)), ``omega_robot = curvature * v`` with the ``v``
+    of this very step, so a still walker never turns even if the controller measured a
+    non-zero speed one step earlier.
     """
 
     name = "unicycle"
@@ -132,7 +135,8 @@ class Walker:
     def step(self, state: WalkerState, intent: UserIntent, command: Command,
              dt: float) -> tuple[WalkerState, Motion]:
         v = intent.v
-        omega = _blend(command.authority, command.omega, intent.omega)
+        robot = command.omega if command.curvature is None else command.curvature * v
+        omega = _blend(command.authority, robot, intent.omega)
         x, y, th = unicycle_step(state.x, state.y, state.theta, v, omega, dt)
         return WalkerState(x, y, th, state.phi), Motion(v, omega, self._extras(v, omega))
 

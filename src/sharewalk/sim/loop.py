@@ -17,6 +17,7 @@ Everything is batch-first: ``pose`` is ``(B, 3)`` and every logged array is ``(T
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections import deque
 from collections.abc import Callable, Sequence
@@ -26,9 +27,10 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from .._params import param, validate
+from .._params import ParameterError, param, validate
 from ..control.approach import DEFAULT_APPROACH_GAIN, TanhApproach
 from ..control.base import Command, Controller, Observation
+from ..devices import simulated_devices
 from ..geometry.angles import angle_diff
 from ..geometry.path import Path
 from ..models.walkers import Walker
@@ -59,8 +61,19 @@ class SimSettings:
         doc="steps between global closest-point searches of the logged static frame "
             "(in between it is tracked locally, a few cm per step)", ge=1)
 
+    #: Jump of the tracked closest point accepted from a global search only when the new
+    #: point is closer by more than this [m] (ties, as on closed paths, do not jump).
+    JUMP_MARGIN = 0.01
+
     def __post_init__(self) -> None:
         validate(self)
+        if 0.0 < self.actuation_delay < 0.5 * self.dt:
+            raise ParameterError("actuation_delay", f"{self.actuation_delay:g} s is shorter than half a step "
+                                 f"(dt = {self.dt:g} s) and would be rounded to no delay")
+
+    def log_bytes(self, batch: int, columns: int = 24) -> int:
+        """Memory [bytes] of a full log of ``columns`` float columns for ``batch`` walkers."""
+        return (self.steps // self.log_every + 1) * batch * columns * 8
 
     @property
     def steps(self) -> int:
@@ -68,6 +81,7 @@ class SimSettings:
 
     @property
     def delay_steps(self) -> int:
+        """The delay in whole steps (rounded: 100 ms at 7 ms is 14 steps, 98 ms)."""
         return int(round(self.actuation_delay / self.dt))
 
 
@@ -76,6 +90,7 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
                      seed: int | np.random.SeedSequence = 0, world: World | None = None,
                      monitor_approach_gain: float = DEFAULT_APPROACH_GAIN,
                      walker_offset: int = 0, estimator: Any = None,
+                     devices: dict[str, Any] | None = None,
                      progress: Callable[[float], None] | None = None,
                      info: dict[str, Any] | None = None) -> Result:
     """Simulate a batch of walkers on one path.
@@ -101,6 +116,11 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         dt)``, ``observe(state, t, v, omega)``) whose estimate and covariance the
         controller sees instead of the truth (e.g.
         :class:`~sharewalk.localization.OdometryEstimator`). Users always see the truth.
+    devices : dict, optional
+        Device objects by command name (``"brake"``, ``"bracelet"``) with the interface
+        of :mod:`sharewalk.devices`; by default fresh simulated devices for the names the
+        controller emits. The walker and the user get the devices' state, not the raw
+        commands; the devices are returned in ``result.info["devices"]``.
     progress : callable, optional
         Called with the simulated fraction in [0, 1] about a hundred times per run.
     """
@@ -122,7 +142,10 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     est_state = None if estimator is None else estimator.init(batch, pose, seed, walker_offset)
     ctrl_state = controller.init(batch, obs0 if estimator is None else estimator.observe(est_state, 0.0, zeros, zeros))
     delay: deque[Command] = deque()
-    passive = Command.passive(batch)
+    names = (*getattr(controller, "actuators", ()), *getattr(controller, "cues", ()))
+    passive = Command.passive(batch, names)
+    if devices is None:
+        devices = simulated_devices(names, batch)
     cues: dict[str, FloatArray] = {}
 
     active = np.ones(batch, dtype=bool)
@@ -137,10 +160,14 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     s_static = path.project(state.x, state.y).s
     for k in range(settings.steps):
         t = k * dt
+        # the static frame, tracked continuously; a global search now and then lets it jump
+        # to a truly closer branch of the path (never to an equally close one)
+        proj = path.project_near(state.x, state.y, s_static)
         if k % settings.global_projection_every == 0:
-            proj = path.project(state.x, state.y)
-        else:
-            proj = path.project_near(state.x, state.y, s_static)
+            glob = path.project(state.x, state.y)
+            jump = glob.distance < proj.distance - settings.JUMP_MARGIN
+            if jump.any():
+                proj = type(proj)(*(np.where(jump, g, p) for g, p in zip(glob, proj, strict=True)))
         s_static = proj.s
         clearance = world.clearance(walker.geometry, state) if world is not None else None
         if settings.stop_at_path_end:
@@ -165,6 +192,11 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         if settings.delay_steps:
             delay.append(command)
             applied = delay.popleft() if len(delay) > settings.delay_steps else passive
+        if devices:
+            for name, device in devices.items():
+                device.command(applied.actuators.get(name, 0.0), t)
+            applied = dataclasses.replace(applied, actuators={**applied.actuators,
+                                                              **{n: d.state for n, d in devices.items()}})
         new_state, motion = walker.step(state, intent, applied, dt)
 
         if log.wants(k):
@@ -174,7 +206,7 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
                 "v": motion.v, "omega": motion.omega, "s": proj.s, "l_y": proj.l,
                 "distance": proj.distance, "theta_tilde": theta_tilde,
                 "e_theta": angle_diff(theta_tilde, monitor.delta(proj.l)),
-                "authority": command.authority, "active": active.astype(float),
+                "authority": applied.authority, "active": active.astype(float),
                 "v_user": intent.v, "omega_user": intent.omega,
             }
             if clearance is not None:
@@ -199,7 +231,7 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         if progress is not None and k % report_every == 0:
             progress(k / settings.steps)
     else:
-        proj = path.project(state.x, state.y)
+        proj = path.project_near(state.x, state.y, s_static)
         if settings.stop_at_path_end:
             completed |= active & (proj.s >= path.length - 1e-9) & (proj.distance <= settings.goal_tolerance)
     if progress is not None:
@@ -208,6 +240,8 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     arrays = log.arrays()
     meta = dict(info or {})
     meta.setdefault("thresholds", getattr(controller, "plot_thresholds", {}))
+    meta["devices"] = devices
+    meta["effective_delay_s"] = settings.delay_steps * dt
     metrics, per_walker = compute_metrics(arrays, path_length=path.length, dt=dt * settings.log_every,
                                           completed=completed, collided=collided,
                                           min_clearance=min_clearance if world is not None else None)

@@ -28,13 +28,24 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from .._params import ParameterError, param, validate
 from ..control.approach import DEFAULT_APPROACH_GAIN
+from ..control.guidance import (
+    BrakingGuidance,
+    BrakingHapticGuidance,
+    BrakingHapticParams,
+    BrakingParams,
+    ChatteringBraking,
+    ChatteringParams,
+    HapticGuidance,
+    HapticParams,
+)
 from ..control.laws import AttitudeLaw, AttitudeLawParams, SoetantoLaw, SoetantoParams
 from ..control.strategies import UserOnly, UserOnlyParams
 from ..geometry.path import Path, PathError
 from ..localization.odometry import OdometryEstimator, OdometryParams
 from ..models.walkers import WALKERS, Walker, WalkerGeometry
+from ..users import USER_MODELS
+from ..users.haptic import HapticResponse
 from ..users.speed import SPEED_PROFILES
-from ..users.steering import STEERING_BEHAVIOURS
 from ..users.user import SimulatedUser
 from .loop import SimSettings, simulate_walkers
 from .result import Result
@@ -60,11 +71,15 @@ class ScenarioError(ValueError):
 
 # ---------------------------------------------------------------- parameter groups
 def config_key(f: dataclasses.Field) -> str:
+    if _is_angle(f) and f.metadata.get("unit") == "rad/s":
+        return f.name + "_dps"
     return f.name + UNIT_SUFFIX.get(f.metadata.get("unit", ""), "")
 
 
 def _is_angle(f: dataclasses.Field) -> bool:
-    return f.metadata.get("unit") == "rad"
+    """Fields exposed in degrees (or degrees per second) in scenario files."""
+    unit = f.metadata.get("unit")
+    return unit == "rad" or (unit == "rad/s" and bool(f.metadata.get("degrees")))
 
 
 @cache
@@ -74,6 +89,10 @@ def config_model(cls: type) -> type[BaseModel]:
     fields: dict[str, Any] = {}
     for f in dataclasses.fields(cls):
         meta = f.metadata
+        if dataclasses.is_dataclass(hints[f.name]):  # a nested table, e.g. [user.haptic]
+            sub = config_model(hints[f.name])
+            fields[f.name] = (sub, Field(default_factory=sub))
+            continue
         scale = math.degrees(1.0) if _is_angle(f) else 1.0
         bounds = {}
         for b in ("gt", "ge", "lt", "le"):
@@ -87,7 +106,7 @@ def config_model(cls: type) -> type[BaseModel]:
             default = math.degrees(default)
         desc = " ".join(x for x in (meta.get("doc", ""), meta.get("source", "")) if x)
         fields[config_key(f)] = (typ, Field(default, description=desc, **bounds))
-    return create_model(f"{cls.__name__}Config", __config__=ConfigDict(extra="forbid", strict=True),
+    return create_model(f"{cls.__name__}Config", __config__=ConfigDict(extra="forbid", strict=True, allow_inf_nan=False),
                         **fields)
 
 
@@ -108,13 +127,26 @@ def build_params(cls: type, data: dict[str, Any], loc: Loc, problems: list[tuple
     except ValidationError as exc:
         problems.extend(_pydantic_problems(exc, loc))
         return None
-    kwargs: dict[str, Any] = dict(fixed)
+    return _from_model(cls, model, loc, problems, fixed)
+
+
+def _from_model(cls: type, model: BaseModel, loc: Loc, problems: list[tuple[str, str]],
+                fixed: dict[str, Any] | None = None) -> Any:
+    """Build the dataclass from its validated config model, converting degrees."""
+    hints = typing.get_type_hints(cls)
+    kwargs: dict[str, Any] = dict(fixed or {})
     keys = {}
     for f in dataclasses.fields(cls):
+        if dataclasses.is_dataclass(hints[f.name]):
+            sub = _from_model(hints[f.name], getattr(model, f.name), loc + (f.name,), problems)
+            if sub is None:
+                return None
+            kwargs[f.name] = sub
+            continue
         key = config_key(f)
         keys[f.name] = key
         val = getattr(model, key)
-        if _is_angle(f):
+        if _is_angle(f) and val is not None:
             val = math.radians(val)
         elif isinstance(val, list):
             val = tuple(tuple(v) if isinstance(v, list) else v for v in val)
@@ -166,9 +198,12 @@ def _select(data: dict[str, Any], key: str, registry: dict[str, Any], loc: Loc,
 StrategyFactory = Callable[[Path, dict[str, Any], Loc, list[tuple[str, str]]], Any]
 
 
-def _strategy_none(path: Path, data: dict[str, Any], loc: Loc, problems: list) -> Any:
-    params = build_params(UserOnlyParams, data, loc, problems)
-    return None if params is None else UserOnly(path, params)
+def _simple_strategy(cls: type, params_cls: type) -> StrategyFactory:
+    """Factory of a strategy built as ``cls(path, params_cls(**keys))``."""
+    def build(path: Path, data: dict[str, Any], loc: Loc, problems: list) -> Any:
+        params = build_params(params_cls, data, loc, problems)
+        return None if params is None else cls(path, params)
+    return build
 
 
 _LAWS = {"attitude": (AttitudeLaw, AttitudeLawParams), "soetanto": (SoetantoLaw, SoetantoParams)}
@@ -186,8 +221,12 @@ def _strategy_path_following(path: Path, data: dict[str, Any], loc: Loc, problem
 #: Strategy name -> factory(path, controller table without ``strategy``, loc, problems).
 #: Issue-level strategies register themselves here.
 STRATEGIES: dict[str, StrategyFactory] = {
-    "none": _strategy_none,
+    "none": _simple_strategy(UserOnly, UserOnlyParams),
     "path_following": _strategy_path_following,
+    "braking": _simple_strategy(BrakingGuidance, BrakingParams),
+    "braking_chattering": _simple_strategy(ChatteringBraking, ChatteringParams),
+    "haptic": _simple_strategy(HapticGuidance, HapticParams),
+    "braking_haptic": _simple_strategy(BrakingHapticGuidance, BrakingHapticParams),
 }
 
 
@@ -206,6 +245,10 @@ class RunOptions:
 STRATEGY_PARAMS: dict[str, list[tuple[str, type]]] = {
     "none": [("", UserOnlyParams)],
     "path_following": [('law = "attitude"', AttitudeLawParams), ('law = "soetanto"', SoetantoParams)],
+    "braking": [("", BrakingParams)],
+    "braking_chattering": [("", ChatteringParams)],
+    "haptic": [("", HapticParams)],
+    "braking_haptic": [("", BrakingHapticParams)],
 }
 
 
@@ -213,7 +256,8 @@ def parameter_groups() -> list[tuple[str, str, type]]:
     """``(section, selector, parameter class)`` for every group of scenario keys."""
     groups: list[tuple[str, str, type]] = [("sim", "", RunOptions), ("sim", "", SimSettings),
                                            ("vehicle", "", WalkerGeometry)]
-    groups += [("user", f'model = "{n}"', c) for n, c in STEERING_BEHAVIOURS.items()]
+    groups += [("user", f'model = "{n}"', c) for n, c in USER_MODELS.items()]
+    groups += [("user.haptic", 'model = "haptic_responsive"', HapticResponse)]
     groups += [("user.speed", f'profile = "{n}"', c) for n, c in SPEED_PROFILES.items()]
     for name, entries in STRATEGY_PARAMS.items():
         groups += [("controller", f'strategy = "{name}"' + (f", {sel}" if sel else ""), c) for sel, c in entries]
@@ -225,12 +269,16 @@ def describe_keys(cls: type) -> list[dict[str, Any]]:
     """One row per scenario key of a parameter class: key, default (config units), unit,
     thesis symbol, source and description."""
     rows = []
+    hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
+        if dataclasses.is_dataclass(hints[f.name]):
+            continue  # a nested table, listed as its own group
         meta = f.metadata
         default = f.default
         unit = meta.get("unit", "")
         if _is_angle(f):
-            default, unit = math.degrees(default), "deg"
+            default = None if default is None else math.degrees(default)
+            unit = "deg" if unit == "rad" else "deg/s"
         rows.append({"key": config_key(f), "default": default, "unit": unit,
                      "symbol": meta.get("symbol", ""), "source": meta.get("source", ""),
                      "doc": meta.get("doc", "")})
@@ -279,6 +327,21 @@ def _section(data: dict[str, Any], name: str, problems: list, required: bool = T
     return dict(sec)
 
 
+#: Largest log a run may allocate [bytes]; beyond it the scenario is rejected.
+MAX_LOG_BYTES = 4 * 1024**3
+
+
+def log_size_problems(settings: SimSettings, batch: int) -> list[tuple[str, str]]:
+    """A problem naming the keys to change when a run would log more than
+    :data:`MAX_LOG_BYTES`."""
+    size = settings.log_bytes(batch)
+    if size <= MAX_LOG_BYTES:
+        return []
+    return [("sim.duration_s", f"the log of {batch} walker(s) over {settings.duration:g} s at "
+             f"dt_s = {settings.dt:g} would take {size / 1024**3:.1f} GiB (limit "
+             f"{MAX_LOG_BYTES / 1024**3:.0f} GiB): shorten duration_s, raise log_every or lower batch")]
+
+
 def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
     """Validate a scenario given as a dict (the parsed TOML) and build its objects."""
     problems: list[tuple[str, str]] = []
@@ -296,14 +359,15 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
     seed, batch = run.seed, run.batch
     settings = build_params(SimSettings, {k: v for k, v in sim.items() if k not in run_keys}, ("sim",),
                             problems) or SimSettings()
+    problems.extend(log_size_problems(settings, batch))
 
     # [path]
     path = None
     sec = _section(data, "path", problems)
-    path_model = create_model("PathConfig", __config__=ConfigDict(extra="forbid", strict=True),
+    path_model = create_model("PathConfig", __config__=ConfigDict(extra="forbid", strict=True, allow_inf_nan=False),
                               waypoints=(list[list[float]], ...),
                               start_heading_deg=(float | None, None),
-                              spacing_m=(float, Field(0.02, gt=0.0, le=1.0)))
+                              spacing_m=(float, Field(0.02, ge=0.001, le=0.1)))
     try:
         pc = path_model.model_validate(sec)
         try:
@@ -337,8 +401,8 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
         problems.append(("user.speed", "expected a table"))
         speed_sec = {"profile": "constant"}
     speed_sec = dict(speed_sec)
-    behaviour = _select(sec, "model", STEERING_BEHAVIOURS, ("user",), problems)
-    steering = build_params(STEERING_BEHAVIOURS[behaviour], sec, ("user",), problems) if behaviour else None
+    behaviour = _select(sec, "model", USER_MODELS, ("user",), problems)
+    steering = build_params(USER_MODELS[behaviour], sec, ("user",), problems) if behaviour else None
     profile = _select(speed_sec, "profile", SPEED_PROFILES, ("user", "speed"), problems, default="constant")
     speed = build_params(SPEED_PROFILES[profile], speed_sec, ("user", "speed"), problems) if profile else None
 
@@ -346,7 +410,7 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
     world = None
     sec = _section(data, "map", problems, required=False)
     if sec:
-        map_model = create_model("MapConfig", __config__=ConfigDict(extra="forbid", strict=True),
+        map_model = create_model("MapConfig", __config__=ConfigDict(extra="forbid", strict=True, allow_inf_nan=False),
                                  obstacles=(list[list[list[float]]], Field(default_factory=list)))
         try:
             mc = map_model.model_validate(sec)
@@ -420,6 +484,10 @@ def simulate(scenario: Scenario, *, seed: int | None = None, batch: int | None =
              progress: Callable[[float], None] | None = None) -> Result:
     """Run a scenario; ``seed`` and ``batch`` override the file's ``[sim]`` values."""
     b = scenario.batch if batch is None else int(batch)
+    if b != scenario.batch:
+        too_big = log_size_problems(scenario.settings, b)
+        if too_big:
+            raise ScenarioError(too_big, scenario.source)
     pose = np.tile(np.asarray(scenario.pose, dtype=float), (b, 1))
     info = {"strategy": scenario.strategy, "vehicle": scenario.walker.name,
             "source": scenario.source}

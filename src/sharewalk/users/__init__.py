@@ -1,11 +1,16 @@
 """Simulated people: forward-speed profiles, steering behaviours, seeded noise."""
 
+from .haptic import HapticResponse, HapticResponsiveSteering, draw_population, population_table
 from .noise import NormalStream, walker_seeds
 from .speed import SPEED_PROFILES, ConstantSpeed, OscillatingSpeed, StopAndGo
 from .steering import STEERING_BEHAVIOURS, DriftSteering, FollowSteering, StraightSteering
 from .user import SimulatedUser, UserState
 
+#: ``[user] model`` name -> steering behaviour class.
+USER_MODELS = {**STEERING_BEHAVIOURS, "haptic_responsive": HapticResponsiveSteering}
+
 __all__ = [
+    "USER_MODELS", "HapticResponse", "HapticResponsiveSteering", "draw_population", "population_table",
     "SPEED_PROFILES", "STEERING_BEHAVIOURS", "ConstantSpeed", "DriftSteering", "FollowSteering",
     "NormalStream", "OscillatingSpeed", "SimulatedUser", "StopAndGo", "StraightSteering",
     "UserState", "walker_seeds",

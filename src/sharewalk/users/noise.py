@@ -22,13 +22,16 @@ def walker_seeds(seed: int | np.random.SeedSequence, batch: int,
 
 
 class NormalStream:
-    """Standard normal draws of shape ``(B,)`` per call, one independent stream per walker."""
+    """Standard normal (and uniform) draws of shape ``(B,)`` per call, one independent
+    stream per walker."""
 
     def __init__(self, seeds: list[np.random.SeedSequence], block: int = 512) -> None:
         self._gens = [np.random.default_rng(s) for s in seeds]
         self._block = int(block)
         self._buf = np.empty((len(seeds), 0))
         self._pos = 0
+        self._ubuf = np.empty((len(seeds), 0))
+        self._upos = 0
 
     def __len__(self) -> int:
         return len(self._gens)
@@ -39,6 +42,15 @@ class NormalStream:
             self._pos = 0
         out = self._buf[:, self._pos]
         self._pos += 1
+        return out
+
+    def uniform_next(self) -> NDArray[np.float64]:
+        """Uniform draws in [0, 1) of shape ``(B,)``, from a block of their own."""
+        if self._upos >= self._ubuf.shape[1]:
+            self._ubuf = np.stack([g.random(self._block) for g in self._gens])
+            self._upos = 0
+        out = self._ubuf[:, self._upos]
+        self._upos += 1
         return out
 
     def uniform(self, low: float, high: float) -> NDArray[np.float64]:

@@ -1,0 +1,324 @@
+"""Braking guidance, haptic bracelets and their combination (thesis chapter 5).
+
+All four strategies work on the dynamic Frenet frame with the velocity (4.7) and measure
+the path-following performance with the attitude error ``e_theta = theta~ - delta(l_y)``.
+
+* :class:`BrakingGuidance` ``"braking"``: the hybrid controller (5.2)-(5.4). A logic
+  state ``q`` (1: robot in control) with hysteresis ``theta_q2 > theta_q1``; at a jump the
+  brake sign is set to ``sigma = -g(e_theta, epsilon_q)`` and held (slip 4 of the spec
+  index: the stored quantity is the sign, and ``omega = sigma v / R``).
+* :class:`ChatteringBraking` ``"braking_chattering"``: the region-based law of the
+  thesis's references [16, 109, 10] (Figs 5.1-5.2), ``sigma = -sign(e_theta)`` at every
+  step, with no dead zone and no hysteresis: near-zero error, a switch almost every step.
+* :class:`HapticGuidance` ``"haptic"``: the bracelet automaton (5.10)-(5.11), state
+  ``p`` and cue ``psi`` in {-1, 0, +1} (+1: left bracelet, "turn left"). The bracelets
+  are cues to the user, not actuators: the robot never takes the authority.
+* :class:`BrakingHapticGuidance` ``"braking_haptic"``: both automata on the same error,
+  with the threshold ordering of §5.4.
+
+Delay compensation (5.9): with ``delay_compensation > 0`` the decisions use ``theta~``
+and ``l_y`` predicted ``delta_tau`` ahead by forward Euler with the measured ``v`` and
+``omega`` held constant. Both the hysteresis and the sign use the predicted error, since
+the brakes act on the walker as it will be when the command lands.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import NDArray
+
+from .._params import ParameterError, param, validate
+from ..geometry.angles import wrap_angle
+from ..geometry.frenet import advance_abscissa
+from ..geometry.path import Path
+from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
+from .base import Command, Observation, sanitize
+from .hybrid import dead_zone_sign, hysteresis
+from .laws import frame_signals, frame_terms, initial_abscissa
+
+FloatArray = NDArray[np.float64]
+DEG = math.pi / 180.0
+
+
+class GuidanceState(NamedTuple):
+    """Hybrid state of the chapter-5 strategies.
+
+    ``s`` [m]: dynamic-frame abscissa; ``q``: brakes' logic state (1: robot in control);
+    ``sigma``: held brake sign (-1 right wheel blocked, 0 free, +1 left wheel blocked);
+    ``p``: bracelets' logic state; ``psi``: bracelet cue (+1 left, -1 right, 0 off).
+    """
+
+    s: FloatArray
+    q: FloatArray
+    sigma: FloatArray
+    p: FloatArray
+    psi: FloatArray
+
+
+def _frame_param() -> float:
+    return param(1.0, unit="1/m", symbol="kappa_x", source="(4.7), (5.3)", doc="frame velocity gain", gt=0.0)
+
+
+def _approach_param() -> float:
+    return param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10)",
+                 doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0)
+
+
+def _compensation_param() -> float:
+    return param(0.0, unit="s", symbol="Delta tau", source="(5.9)",
+                 doc="estimated actuation delay to compensate (0: off)", ge=0.0, le=2.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class BrakingParams:
+    """Braking guidance (5.2)-(5.4); defaults of the simulations of §5.3.2."""
+
+    theta_q1: float = param(5.0 * DEG, unit="rad", symbol="theta_q1", source="(5.4); 5 deg in §5.3.2",
+                            doc="lower hysteresis threshold: the robot hands back below it", gt=0.0,
+                            lt=math.pi)
+    theta_q2: float = param(40.0 * DEG, unit="rad", symbol="theta_q2", source="(5.4); 40 deg in §5.3.2",
+                            doc="upper hysteresis threshold: the robot brakes above it", gt=0.0, lt=math.pi)
+    epsilon_q: float | None = param(None, unit="rad", symbol="epsilon_q", source="(5.2), §5.3.1",
+                                    doc="dead zone of g, in (theta_q1, theta_q2); default the midpoint")
+    kappa_x: float = _frame_param()
+    approach_gain: float = _approach_param()
+    delay_compensation: float = _compensation_param()
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if not self.theta_q2 > self.theta_q1:
+            raise ParameterError("theta_q2", "theta_q2_deg must be greater than theta_q1_deg (5.4)")
+        eps = self.epsilon
+        if not self.theta_q1 < eps < self.theta_q2:
+            raise ParameterError("epsilon_q", "epsilon_q_deg must lie strictly between theta_q1_deg "
+                                 "and theta_q2_deg (§5.3.1)")
+
+    @property
+    def epsilon(self) -> float:
+        """``epsilon_q`` [rad], by default ``(theta_q1 + theta_q2) / 2`` (§5.3.1)."""
+        return 0.5 * (self.theta_q1 + self.theta_q2) if self.epsilon_q is None else self.epsilon_q
+
+
+@dataclass(frozen=True, kw_only=True)
+class ChatteringParams:
+    """The chattering bang-bang baseline: no thresholds at all."""
+
+    kappa_x: float = _frame_param()
+    approach_gain: float = _approach_param()
+    delay_compensation: float = _compensation_param()
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class HapticParams:
+    """Haptic guidance (5.10)-(5.11); thresholds of §5.5.1."""
+
+    haptic_theta_q1: float = param(20.0 * DEG, unit="rad", symbol="theta_q1^h", source="(5.11); 20 deg in §5.5.1",
+                                   doc="bracelets stop below it", gt=0.0, lt=math.pi)
+    haptic_theta_q2: float = param(30.0 * DEG, unit="rad", symbol="theta_q2^h", source="(5.11); 30 deg in §5.5.1",
+                                   doc="bracelets vibrate above it", gt=0.0, lt=math.pi)
+    epsilon_q: float | None = param(None, unit="rad", symbol="epsilon_q", source="(5.2), §5.4",
+                                    doc="dead zone of g, in (theta_q1^h, theta_q2^h); default the midpoint")
+    kappa_x: float = _frame_param()
+    approach_gain: float = _approach_param()
+    delay_compensation: float = _compensation_param()
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if not self.haptic_theta_q2 > self.haptic_theta_q1:
+            raise ParameterError("haptic_theta_q2", "haptic_theta_q2_deg must be greater than "
+                                 "haptic_theta_q1_deg (5.11)")
+        if not self.haptic_theta_q1 < self.epsilon < self.haptic_theta_q2:
+            raise ParameterError("epsilon_q", "epsilon_q_deg must lie strictly between haptic_theta_q1_deg "
+                                 "and haptic_theta_q2_deg")
+
+    @property
+    def epsilon(self) -> float:
+        if self.epsilon_q is not None:
+            return self.epsilon_q
+        return 0.5 * (self.haptic_theta_q1 + self.haptic_theta_q2)
+
+
+@dataclass(frozen=True, kw_only=True)
+class BrakingHapticParams:
+    """Combined guidance of §5.4; thresholds of §5.5.1 (40, 30, 20, 20 degrees)."""
+
+    theta_q1: float = param(20.0 * DEG, unit="rad", symbol="theta_q1", source="(5.4); 20 deg in §5.5.1",
+                            doc="brakes release below it", gt=0.0, lt=math.pi)
+    theta_q2: float = param(40.0 * DEG, unit="rad", symbol="theta_q2", source="(5.4); 40 deg in §5.5.1",
+                            doc="brakes act above it", gt=0.0, lt=math.pi)
+    haptic_theta_q1: float = param(20.0 * DEG, unit="rad", symbol="theta_q1^h", source="(5.11); 20 deg in §5.5.1",
+                                   doc="bracelets stop below it", gt=0.0, lt=math.pi)
+    haptic_theta_q2: float = param(30.0 * DEG, unit="rad", symbol="theta_q2^h", source="(5.11); 30 deg in §5.5.1",
+                                   doc="bracelets vibrate above it", gt=0.0, lt=math.pi)
+    epsilon_q: float | None = param(None, unit="rad", symbol="epsilon_q", source="§5.4",
+                                    doc="dead zone of g, in (theta_q1, theta_q2^h); default the midpoint")
+    kappa_x: float = _frame_param()
+    approach_gain: float = _approach_param()
+    delay_compensation: float = _compensation_param()
+
+    def __post_init__(self) -> None:
+        validate(self)
+        rules = (
+            (self.theta_q2 > self.theta_q1, "theta_q2", "theta_q2_deg must be greater than theta_q1_deg"),
+            (self.haptic_theta_q2 > self.haptic_theta_q1, "haptic_theta_q2",
+             "haptic_theta_q2_deg must be greater than haptic_theta_q1_deg"),
+            (self.theta_q2 > self.haptic_theta_q2, "theta_q2",
+             "§5.4 requires theta_q2_deg > haptic_theta_q2_deg (the bracelets vibrate before the walker brakes)"),
+            (self.theta_q1 >= self.haptic_theta_q1, "theta_q1",
+             "§5.4 requires theta_q1_deg >= haptic_theta_q1_deg (the bracelets stop after the brakes release)"),
+            (self.haptic_theta_q2 > self.theta_q1, "haptic_theta_q2",
+             "§5.4 requires haptic_theta_q2_deg > theta_q1_deg"),
+        )
+        for ok, field, message in rules:
+            if not ok:
+                raise ParameterError(field, message)
+        if not self.theta_q1 < self.epsilon < self.haptic_theta_q2:
+            raise ParameterError("epsilon_q", "§5.4 requires theta_q1_deg < epsilon_q_deg < haptic_theta_q2_deg")
+
+    @property
+    def epsilon(self) -> float:
+        """``epsilon_q`` [rad], by default ``(theta_q2^h + theta_q1) / 2`` (§5.4)."""
+        return 0.5 * (self.haptic_theta_q2 + self.theta_q1) if self.epsilon_q is None else self.epsilon_q
+
+
+class _ChapterFiveGuidance:
+    """Shared machinery: dynamic frame (4.7), (predicted) attitude error, hybrid state."""
+
+    #: walker hardware the strategy drives; user-worn devices it signals.
+    actuators: tuple[str, ...] = ()
+    cues: tuple[str, ...] = ()
+    imposes_omega = False
+
+    def __init__(self, path: Path, params: object) -> None:
+        self.path = path
+        self.params = params
+        self.approach = TanhApproach(k=params.approach_gain)  # type: ignore[attr-defined]
+
+    def init(self, batch: int, observation: Observation | None = None) -> GuidanceState:
+        z = np.zeros(batch)
+        return GuidanceState(initial_abscissa(self.path, batch, observation), z, z, z, z)
+
+    def _errors(self, state: GuidanceState, obs: Observation):
+        """Frame terms, the frame velocity and the error used for decisions."""
+        f = frame_terms(self.path, state.s, obs, self.approach)
+        s_dot = obs.v * (np.cos(f.theta_tilde) + self.params.kappa_x * f.l_x)  # (4.7)
+        tau = self.params.delay_compensation
+        if tau > 0.0:  # (5.9): forward Euler with v and omega held constant
+            theta_p = f.theta_tilde + (obs.omega - f.kappa * s_dot) * tau
+            l_y_p = f.l_y + (-f.kappa * s_dot * f.l_x + obs.v * np.sin(f.theta_tilde)) * tau
+            decision = wrap_angle(theta_p - self.approach.delta(l_y_p))
+        else:
+            decision = f.e_theta
+        return f, s_dot, decision
+
+    def _finish(self, state: GuidanceState, f, s_dot: FloatArray, decision: FloatArray, obs: Observation,
+                dt: float, q: FloatArray, sigma: FloatArray, p: FloatArray, psi: FloatArray,
+                valid: NDArray[np.bool_] | None) -> tuple[GuidanceState, Command]:
+        if valid is not None:  # an invalid observation releases brakes and bracelets
+            q, sigma, p, psi = (np.where(valid, a, 0.0) for a in (q, sigma, p, psi))
+        s_next = advance_abscissa(self.path, state.s, s_dot, dt)
+        actuators = {}
+        if "brake" in self.actuators:
+            actuators["brake"] = sigma
+        if "bracelet" in self.cues:
+            actuators["bracelet"] = psi
+        signals = frame_signals(state.s, f)
+        signals.update(q=q, sigma=sigma, p=p, psi=psi, e_decision=decision)
+        # the robot holds the authority while a brake acts; bracelets leave it to the user.
+        # omega is not requested: a braked walker turns at sigma v / R by itself (5.1).
+        authority = np.abs(sigma) if "brake" in self.actuators else np.zeros_like(sigma)
+        return GuidanceState(s_next, q, sigma, p, psi), Command(authority=authority, omega=np.zeros_like(sigma),
+                                                                 actuators=actuators, signals=signals)
+
+
+class BrakingGuidance(_ChapterFiveGuidance):
+    """Strategy ``"braking"``: the chattering-free hybrid controller (5.3)-(5.4)."""
+
+    actuators = ("brake",)
+
+    def __init__(self, path: Path, params: BrakingParams | None = None) -> None:
+        super().__init__(path, params or BrakingParams())
+
+    @property
+    def plot_thresholds(self) -> dict[str, float]:
+        return {"theta_q1": self.params.theta_q1, "theta_q2": self.params.theta_q2}
+
+    def step(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[GuidanceState, Command]:
+        obs, valid = sanitize(obs)
+        p = self.params
+        f, s_dot, e = self._errors(state, obs)
+        q = hysteresis(state.q, np.abs(e), p.theta_q1, p.theta_q2)
+        # at a jump sigma+ = -g(e, epsilon_q); in between it is held (zero flow, slip 4)
+        sigma = np.where(q != state.q, -dead_zone_sign(e, p.epsilon), state.sigma)
+        return self._finish(state, f, s_dot, e, obs, dt, q, sigma, state.p, state.psi, valid)
+
+
+class ChatteringBraking(_ChapterFiveGuidance):
+    """Strategy ``"braking_chattering"``: ``sigma = -sign(e_theta)`` at every step."""
+
+    actuators = ("brake",)
+
+    def __init__(self, path: Path, params: ChatteringParams | None = None) -> None:
+        super().__init__(path, params or ChatteringParams())
+
+    def step(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[GuidanceState, Command]:
+        obs, valid = sanitize(obs)
+        f, s_dot, e = self._errors(state, obs)
+        sigma = -np.sign(e)
+        return self._finish(state, f, s_dot, e, obs, dt, np.abs(sigma), sigma, state.p, state.psi, valid)
+
+
+class HapticGuidance(_ChapterFiveGuidance):
+    """Strategy ``"haptic"``: the bracelet automaton (5.10)-(5.11) alone."""
+
+    cues = ("bracelet",)
+
+    def __init__(self, path: Path, params: HapticParams | None = None) -> None:
+        super().__init__(path, params or HapticParams())
+
+    @property
+    def plot_thresholds(self) -> dict[str, float]:
+        return {"theta_q1^h": self.params.haptic_theta_q1, "theta_q2^h": self.params.haptic_theta_q2}
+
+    def step(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[GuidanceState, Command]:
+        obs, valid = sanitize(obs)
+        prm = self.params
+        f, s_dot, e = self._errors(state, obs)
+        p = hysteresis(state.p, np.abs(e), prm.haptic_theta_q1, prm.haptic_theta_q2)
+        psi = np.where(p != state.p, -dead_zone_sign(e, prm.epsilon), state.psi)
+        return self._finish(state, f, s_dot, e, obs, dt, state.q, state.sigma, p, psi, valid)
+
+
+class BrakingHapticGuidance(_ChapterFiveGuidance):
+    """Strategy ``"braking_haptic"``: brakes (5.3) and bracelets (5.10) together (§5.4)."""
+
+    actuators = ("brake",)
+    cues = ("bracelet",)
+
+    def __init__(self, path: Path, params: BrakingHapticParams | None = None) -> None:
+        super().__init__(path, params or BrakingHapticParams())
+
+    @property
+    def plot_thresholds(self) -> dict[str, float]:
+        p = self.params
+        return {"theta_q1": p.theta_q1, "theta_q2": p.theta_q2, "theta_q1^h": p.haptic_theta_q1,
+                "theta_q2^h": p.haptic_theta_q2}
+
+    def step(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[GuidanceState, Command]:
+        obs, valid = sanitize(obs)
+        prm = self.params
+        f, s_dot, e = self._errors(state, obs)
+        abs_e = np.abs(e)
+        g = -dead_zone_sign(e, prm.epsilon)
+        q = hysteresis(state.q, abs_e, prm.theta_q1, prm.theta_q2)
+        sigma = np.where(q != state.q, g, state.sigma)
+        p = hysteresis(state.p, abs_e, prm.haptic_theta_q1, prm.haptic_theta_q2)
+        psi = np.where(p != state.p, g, state.psi)
+        return self._finish(state, f, s_dot, e, obs, dt, q, sigma, p, psi, valid)
