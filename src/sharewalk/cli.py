@@ -56,10 +56,54 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--batch", type=int, default=None, help="override [sim] batch (walkers)")
     run.add_argument("--json", action="store_true",
                      help="print only the metrics, as one JSON object, on stdout")
+    exp = sub.add_parser("experiment", help="run a named experiment reproducing a table or figure of the "
+                                            "thesis (--list to list them)")
+    exp.add_argument("name", nargs="?", help="experiment name")
+    exp.add_argument("--list", action="store_true", help="list the experiments")
+    exp.add_argument("--out", default=None, help="output folder (default: out/experiments/<name>)")
+    exp.add_argument("--runs", type=int, default=None, help="simulated users or seeds per configuration")
+    exp.add_argument("--seed", type=int, default=0, help="root seed (default: %(default)s)")
+    exp.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+
     params = sub.add_parser("params", help="list every scenario key with its default, unit and "
                                            "thesis source")
     params.add_argument("--json", action="store_true", help="print the list as one JSON object")
     return p
+
+
+def cmd_experiment(args: argparse.Namespace) -> int:
+    from .experiments import EXPERIMENTS, run_experiment, write_experiment
+    from .experiments.base import markdown_table
+    from .io.outputs import json_ready
+
+    if args.list or not args.name:
+        table = Table(title="experiments", title_justify="left")
+        for col in ("name", "reproduces", "default runs", "description"):
+            table.add_column(col)
+        for e in EXPERIMENTS.values():
+            table.add_row(e.name, e.reproduces, str(e.default_runs), e.title)
+        (err_console if args.json else out_console).print(table)
+        if args.json:
+            sys.stdout.write(json.dumps({n: {"reproduces": e.reproduces, "title": e.title}
+                                         for n, e in EXPERIMENTS.items()}) + "\n")
+        return EXIT_OK
+    if args.name not in EXPERIMENTS:
+        raise InputError(f"unknown experiment {args.name!r}; expected one of {sorted(EXPERIMENTS)}")
+    if args.runs is not None and args.runs < 1:
+        raise InputError("--runs: expected an integer >= 1")
+    if args.seed < 0:
+        raise InputError("--seed: expected an integer >= 0")
+    with err_console.status(f"running {args.name}", spinner="line"):
+        result = run_experiment(args.name, runs=args.runs, seed=args.seed)
+    out = FsPath(args.out) if args.out else FsPath("out") / "experiments" / args.name
+    files = write_experiment(result, out)
+    if args.json:
+        sys.stdout.write(json.dumps(json_ready({"experiment": result.name, "rows": result.rows,
+                                                **result.summary})) + "\n")
+    else:
+        sys.stdout.write(markdown_table(result.rows, result.columns))
+        sys.stdout.write("wrote " + ", ".join(str(f) for f in files) + "\n")
+    return EXIT_OK
 
 
 def cmd_params(args: argparse.Namespace) -> int:
@@ -192,7 +236,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_OK
     try:
-        return {"run": cmd_run, "demo": cmd_demo, "params": cmd_params}[args.command](args)
+        commands = {"run": cmd_run, "demo": cmd_demo, "params": cmd_params, "experiment": cmd_experiment}
+        return commands[args.command](args)
     except ScenarioError as exc:
         err_console.print(f"error: invalid scenario\n{exc}", markup=False)
         return EXIT_INPUT

@@ -1,0 +1,148 @@
+"""Experiments of thesis chapter 5: braking guidance, delay compensation, haptic and
+combined guidance.
+
+The thesis does not give the simulated path of Figs 5.7 and 5.9 (slip 11 of the spec
+index); :data:`FIG_5_7_WAYPOINTS` is a gentle S curve, about 30 m long, that starts near
+the initial pose (1.3 m, 8 m, 0) of §5.3.2 and meets the local condition (5.5) with a
+wide margin (|c| < 0.3 1/m against 1/R = 3.6 1/m).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+
+from ..control.approach import TanhApproach
+from ..control.guidance import BrakingGuidance, BrakingParams
+from ..geometry.path import Path
+from ..models.walkers import BrakedWalker
+from ..sim.loop import SimSettings, simulate_walkers
+from ..sim.result import Result
+from ..users.speed import OscillatingSpeed
+from ..users.steering import DriftSteering
+from ..users.user import SimulatedUser
+from .base import ExperimentResult, register
+
+D = math.radians
+
+#: The simulated path of Figs 5.7 and 5.9 (chosen, see the module docstring) [m].
+FIG_5_7_WAYPOINTS = ((0.0, 7.5), (6.0, 8.5), (12.0, 6.5), (18.0, 8.0), (24.0, 7.5), (30.0, 8.0))
+#: Initial pose of §5.3.2: (1.3 m, 8 m, 0 deg).
+FIG_5_7_POSE = (1.3, 8.0, 0.0)
+#: Actuation delay of §5.3.2 [s] (rounded to 14 steps of 7 ms, 98 ms).
+DELAY_S = 0.1
+#: Table 5.1 of the thesis: theta_q2 [deg] -> (braking actions, braking time [s], mean [s]).
+TABLE_5_1 = {20: (29, 2.20, 0.08), 30: (19, 2.46, 0.13), 40: (12, 1.87, 0.16)}
+
+
+def _section_5_3_2_user(path: Path) -> SimulatedUser:
+    """The user of §5.3.2: oscillating speed (1 +- 0.5 m/s, 0.3 Hz) and drift."""
+    return SimulatedUser(path, OscillatingSpeed(mean=1.0, amplitude=0.5, frequency=0.3), DriftSteering())
+
+
+def _braking_batch(path: Path, params: BrakingParams, runs: int, seed: int, delay: float,
+                   duration: float = 60.0) -> Result:
+    return simulate_walkers(path, BrakedWalker(), _section_5_3_2_user(path), BrakingGuidance(path, params),
+                            np.tile(FIG_5_7_POSE, (runs, 1)), SimSettings(duration=duration, actuation_delay=delay),
+                            seed=seed, info={"strategy": "braking"})
+
+
+def mean_std(values: list[float]) -> tuple[float, float]:
+    a = np.asarray(values, dtype=float)
+    return float(a.mean()), float(a.std(ddof=1)) if len(a) > 1 else 0.0
+
+
+def _stat_row(result: Result, keys: dict[str, str]) -> dict[str, Any]:
+    row: dict[str, Any] = {}
+    for column, key in keys.items():
+        m, s = mean_std([w[key] for w in result.per_walker])
+        row[column] = m
+        row[column + " std"] = s
+    return row
+
+
+@register("braking-thresholds", "Braking guidance for three upper thresholds (Table 5.1, Fig 5.9)",
+          "Table 5.1 and Fig 5.9", default_runs=30)
+def braking_thresholds(runs: int, seed: int) -> ExperimentResult:
+    """theta_q1 = 5 deg, theta_q2 in {20, 30, 40} deg, a 100 ms actuation delay without
+    compensation, the oscillating, drifting user of §5.3.2, ``runs`` seeds per threshold.
+
+    Compensation (5.9) is left off here: it predicts with the measured omega, which right
+    after a release is still the braking rate v/R for the delay, so it shifts the
+    predicted error by about Delta tau v / R (20-30 deg at 1-1.5 m/s); with theta_q2 -
+    theta_q1 = 15 deg that shift spans the whole hysteresis band and re-triggers the
+    brakes (see the closing note of this experiment and ``delay-compensation``)."""
+    path = Path.from_waypoints(FIG_5_7_WAYPOINTS)
+    approach = TanhApproach(k=0.5)
+    rows, results = [], {}
+    keys = {"braking actions": "braking_actions", "braking time [s]": "braking_time_s",
+            "mean braking time [s]": "mean_braking_time_s", "mean |l| [m]": "mean_abs_lateral_error_m",
+            "max |l| [m]": "max_abs_lateral_error_m"}
+    for q2 in (20, 30, 40):
+        params = BrakingParams(theta_q1=D(5), theta_q2=D(q2))
+        r = _braking_batch(path, params, runs, seed, DELAY_S)
+        results[q2] = r
+        row = {"theta_q2 [deg]": q2, "l_o [m]": approach.critical_distance(D(q2))}
+        row.update(_stat_row(r, keys))
+        ref = TABLE_5_1[q2]
+        row.update({"thesis actions": ref[0], "thesis time [s]": ref[1], "thesis mean [s]": ref[2]})
+        rows.append(row)
+    actions = [r["braking actions"] for r in rows]
+    mean_time = [r["mean braking time [s]"] for r in rows]
+    columns = ["theta_q2 [deg]", "l_o [m]", "braking actions", "braking actions std", "braking time [s]",
+               "braking time [s] std", "mean braking time [s]", "mean braking time [s] std", "mean |l| [m]",
+               "max |l| [m]", "thesis actions", "thesis time [s]", "thesis mean [s]"]
+    summary = {
+        "trend_actions_fall": bool(actions[0] > actions[1] > actions[2]),
+        "trend_mean_braking_time_rises": bool(mean_time[0] < mean_time[1] < mean_time[2]),
+        "path_waypoints_m": [list(p) for p in FIG_5_7_WAYPOINTS],
+        "initial_pose": [1.3, 8.0, 0.0],
+        "delay_s": DELAY_S,
+        "delay_compensation_s": 0.0,
+    }
+
+    def figure():
+        from ..viz.experiments import plot_lateral_with_critical_distances
+        return plot_lateral_with_critical_distances(
+            {f"theta_q2 = {q2} deg": (results[q2].walker(0), approach.critical_distance(D(q2))) for q2 in results})
+
+    return ExperimentResult("braking-thresholds", "Braking guidance for theta_q2 in {20, 30, 40} deg", rows, columns,
+                            summary, {"lateral_error": figure})
+
+
+@register("delay-compensation", "Ideal, delayed and compensated braking guidance (Fig 5.7)", "Fig 5.7",
+          default_runs=30)
+def delay_compensation(runs: int, seed: int) -> ExperimentResult:
+    """theta_q1 = 5 deg, theta_q2 = 40 deg (§5.3.2): no delay; a 100 ms delay; the same
+    delay compensated by (5.9)."""
+    path = Path.from_waypoints(FIG_5_7_WAYPOINTS)
+    configs = {"ideal": (0.0, 0.0), "delayed": (DELAY_S, 0.0), "compensated": (DELAY_S, DELAY_S)}
+    rows, results = [], {}
+    keys = {"mean |l| [m]": "mean_abs_lateral_error_m", "max |l| [m]": "max_abs_lateral_error_m",
+            "braking actions": "braking_actions", "mean |e_theta| [deg]": "mean_abs_attitude_error_deg"}
+    for name, (delay, comp) in configs.items():
+        params = BrakingParams(theta_q1=D(5), theta_q2=D(40), delay_compensation=comp)
+        r = _braking_batch(path, params, runs, seed, delay)
+        results[name] = r
+        rows.append({"case": name, "delay [s]": delay, "compensation [s]": comp, **_stat_row(r, keys)})
+    dist = {r["case"]: r["mean |e_theta| [deg]"] for r in rows}
+    lat = {r["case"]: r["mean |l| [m]"] for r in rows}
+    summary = {
+        "compensated_closer_to_ideal_attitude": bool(abs(dist["compensated"] - dist["ideal"])
+                                                     < abs(dist["delayed"] - dist["ideal"])),
+        "compensated_closer_to_ideal_lateral": bool(abs(lat["compensated"] - lat["ideal"])
+                                                    < abs(lat["delayed"] - lat["ideal"])),
+        "effective_delay_s": results["delayed"].info["effective_delay_s"],
+    }
+    columns = ["case", "delay [s]", "compensation [s]", "mean |l| [m]", "mean |l| [m] std", "max |l| [m]",
+               "max |l| [m] std", "braking actions", "braking actions std", "mean |e_theta| [deg]",
+               "mean |e_theta| [deg] std"]
+
+    def figure():
+        from ..viz.experiments import plot_trajectories_with_excerpt
+        return plot_trajectories_with_excerpt(path, {n: r.walker(0) for n, r in results.items()}, excerpt_m=8.0)
+
+    return ExperimentResult("delay-compensation", "Ideal, delayed (100 ms) and compensated braking", rows, columns,
+                            summary, {"trajectories": figure})

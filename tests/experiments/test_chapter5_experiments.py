@@ -1,0 +1,58 @@
+"""Chapter-5 experiments at reduced size: the trends of Table 5.1 and Fig 5.7."""
+
+import json
+
+import pytest
+
+from sharewalk.cli import main
+from sharewalk.experiments import EXPERIMENTS, run_experiment, write_experiment
+
+
+@pytest.fixture(scope="module")
+def thresholds():
+    return run_experiment("braking-thresholds", runs=8, seed=0)
+
+
+def test_table_5_1_trends(thresholds):
+    """§5.3.2, Table 5.1: as theta_q2 grows, braking actions fall and the mean braking time
+    rises; the errors stay within the critical distances l_o (Fig 5.9)."""
+    rows = thresholds.rows
+    assert [r["theta_q2 [deg]"] for r in rows] == [20, 30, 40]
+    actions = [r["braking actions"] for r in rows]
+    mean_time = [r["mean braking time [s]"] for r in rows]
+    assert actions[0] > actions[1] > actions[2]
+    assert mean_time[0] < mean_time[1] < mean_time[2]
+    lat = [r["mean |l| [m]"] for r in rows]
+    assert lat[0] < lat[1] < lat[2]  # a smaller theta_q2 follows the path better
+    for r in rows:
+        assert r["max |l| [m]"] < r["l_o [m]"] + 0.1  # 100 ms delay margin
+    assert thresholds.summary["trend_actions_fall"] and thresholds.summary["trend_mean_braking_time_rises"]
+
+
+def test_delay_compensation_brings_the_delayed_run_closer_to_ideal():
+    r = run_experiment("delay-compensation", runs=6, seed=1)
+    by = {row["case"]: row for row in r.rows}
+    e = {k: v["mean |e_theta| [deg]"] for k, v in by.items()}
+    assert abs(e["compensated"] - e["ideal"]) < abs(e["delayed"] - e["ideal"])
+    assert by["compensated"]["braking actions"] < by["delayed"]["braking actions"]
+
+
+def test_experiment_outputs(thresholds, tmp_path):
+    files = write_experiment(thresholds, tmp_path)
+    names = {f.name for f in files}
+    assert {"table.csv", "table.md", "summary.json", "lateral_error.png"} <= names
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["experiment"] == "braking-thresholds" and len(summary["rows"]) == 3
+    assert "| theta_q2 [deg] |" in (tmp_path / "table.md").read_text()
+
+
+def test_cli_experiment_list_and_errors(capsys, tmp_path):
+    assert main(["experiment", "--list"]) == 0
+    out = capsys.readouterr().out
+    assert all(name in out for name in EXPERIMENTS)
+    assert main(["experiment", "no-such-thing"]) == 2
+    assert "no-such-thing" in capsys.readouterr().err
+    assert main(["experiment", "delay-compensation", "--runs", "0"]) == 2
+    assert main(["experiment", "delay-compensation", "--runs", "2", "--out", str(tmp_path), "--json"]) == 0
+    summary = json.loads(capsys.readouterr().out)
+    assert summary["experiment"] == "delay-compensation" and (tmp_path / "table.csv").exists()
