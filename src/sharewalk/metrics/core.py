@@ -121,7 +121,8 @@ def aggregate(per_walker: list[dict[str, Any]]) -> dict[str, Any]:
         if key in first:
             extra[key] = float(sum(m[key] for m in per_walker))
     if "braking_actions" in extra:
-        extra["mean_braking_time_s"] = extra["braking_time_s"] / extra["braking_actions"] if extra["braking_actions"] else 0.0
+        actions = extra["braking_actions"]
+        extra["mean_braking_time_s"] = extra["braking_time_s"] / actions if actions else 0.0
     for key in ("brake_time_fraction", "haptic_time_fraction"):
         if key in first:
             extra[key] = mean(key)

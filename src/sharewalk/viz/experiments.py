@@ -15,7 +15,7 @@ def plot_lateral_with_critical_distances(runs: Mapping[str, tuple[dict, float]])
     """l(t) of one walker per configuration, with the critical distances ``+-l_o`` (Fig 5.9)."""
     fig, ax = plt.subplots(figsize=(9, 4.5))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for (label, (w, lo)), c in zip(runs.items(), colours):
+    for (label, (w, lo)), c in zip(runs.items(), colours, strict=False):
         ax.plot(w["t"], w["l_y"], color=c, lw=1.2, label=f"{label} (l_o = {lo:.2f} m)")
         for sign in (1, -1):
             ax.axhline(sign * lo, color=c, ls=":", lw=1.0)
@@ -34,7 +34,7 @@ def plot_trajectories_with_excerpt(path: Path, runs: Mapping[str, dict], excerpt
     styles = [":", "-", "--", "-."]
     for ax in axes:
         ax.plot(pl[:, 0], pl[:, 1], color="0.6", lw=3, alpha=0.5, label="path")
-        for (label, w), ls in zip(runs.items(), styles):
+        for (label, w), ls in zip(runs.items(), styles, strict=False):
             ax.plot(w["x"], w["y"], ls, lw=1.3, label=label)
         ax.set_xlabel("x [m]")
         ax.set_ylabel("y [m]")
