@@ -50,6 +50,7 @@ def plot_trajectory(results: Result | Sequence[Result], labels: Sequence[str] | 
                                np.array([[0.12, 0.47, 0.71]]))
             ax.add_collection(LineCollection(segs, colors=colours, lw=1.6))
             ax.plot(w["x"][0], w["y"][0], "g^", ms=7)
+            _mark_device_events(ax, w, first=i == 0)
             if r.per_walker[i]["collisions"]:
                 ax.plot(w["x"][-1], w["y"][-1], "rX", ms=10, label="collision" if i == 0 else None)
         ax.plot([], [], color=USER_COLOUR, lw=2, label="user in control")
@@ -67,6 +68,26 @@ def plot_trajectory(results: Result | Sequence[Result], labels: Sequence[str] | 
     return fig
 
 
+def _onsets(values: np.ndarray) -> np.ndarray:
+    """Indices where a device command switches on (or changes side)."""
+    prev = np.concatenate([[0.0], values[:-1]])
+    return np.flatnonzero((values != 0) & (values != prev))
+
+
+def _mark_device_events(ax, w: dict, first: bool) -> None:
+    """Brake onsets as triangles pointing to the blocked side, bracelet onsets as dots."""
+    if "act.brake" in w:
+        for side, marker, label in ((1.0, "<", "brake: left wheel"), (-1.0, ">", "brake: right wheel")):
+            idx = [i for i in _onsets(w["act.brake"]) if w["act.brake"][i] == side]
+            ax.plot(w["x"][idx], w["y"][idx], marker, color="black", ms=6, ls="none",
+                    label=label if first and idx else None)
+    if "act.bracelet" in w:
+        idx = _onsets(w["act.bracelet"])
+        colours = np.where(w["act.bracelet"][idx] > 0, "tab:orange", "tab:purple")
+        ax.scatter(w["x"][idx], w["y"][idx], s=18, c=list(colours), zorder=3,
+                   label="bracelet cue (orange: left, purple: right)" if first and len(idx) else None)
+
+
 def plot_errors(results: Result | Sequence[Result], labels: Sequence[str] | None = None,
                 walker: int = 0) -> Figure:
     """``e_theta`` [deg] and ``l_y`` [m] against time, with the strategy's thresholds
@@ -80,6 +101,13 @@ def plot_errors(results: Result | Sequence[Result], labels: Sequence[str] | None
         ly = w.get("ctrl.l_y", w["l_y"])
         ax = axes[0, col]
         ax.plot(t, np.degrees(e), color="k", lw=1.0, label="e_theta")
+        # device commands scaled for visibility, as in Figs 5.12, 5.14 and 5.16
+        top = max(10.0, float(np.degrees(np.max(np.abs(e)))) if len(e) else 10.0)
+        if "act.brake" in w:
+            ax.step(t, 0.9 * top * w["act.brake"], where="post", color="tab:blue", lw=0.9, label="brake (scaled)")
+        if "act.bracelet" in w:
+            ax.step(t, 0.7 * top * w["act.bracelet"], where="post", color="tab:green", lw=0.9,
+                    label="bracelet (scaled)")
         robot = w["authority"] > 0
         if robot.any():
             ax.fill_between(t, 0, 1, where=robot, transform=ax.get_xaxis_transform(),
