@@ -100,12 +100,13 @@ def test_demo_writes_the_four_files_and_both_strategies(tmp_path, capsys):
     out = tmp_path / "demo"
     assert main(["demo", "--out", str(out), "--json"]) == 0
     metrics = json.loads(capsys.readouterr().out)
-    assert set(metrics) == {"none", "path_following"}
-    assert metrics["path_following"]["robot_authority_fraction"] == 1.0
-    assert metrics["none"]["robot_authority_fraction"] == 0.0
-    # the robot keeps the walker on the path; the drifting user alone does not
-    assert metrics["path_following"]["mean_abs_lateral_error_m"] < metrics["none"]["mean_abs_lateral_error_m"]
-    assert metrics["none"]["collisions"] == 1 and metrics["path_following"]["collisions"] == 0
+    assert set(metrics) == {"none", "braking_haptic"}
+    guided, alone = metrics["braking_haptic"], metrics["none"]
+    assert alone["robot_authority_fraction"] == 0.0
+    assert 0.0 < guided["robot_authority_fraction"] < 0.5  # the robot takes over only now and then
+    assert guided["haptic_activations"] > 0 and guided["braking_actions"] > 0
+    # the guidance keeps the walker near the planned path; the drifting user alone does not
+    assert guided["mean_abs_lateral_error_m"] < alone["mean_abs_lateral_error_m"]
     for name in ("metrics.json", "log.npz", "trajectory.png", "errors.png"):
         assert (out / name).stat().st_size > 0
 

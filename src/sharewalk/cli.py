@@ -43,8 +43,8 @@ def _parser() -> argparse.ArgumentParser:
     p.add_argument("--version", action="version", version=f"sharewalk {__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
 
-    demo = sub.add_parser("demo", help="run the user alone and the robot in control on the same "
-                                       "path and user, side by side")
+    demo = sub.add_parser("demo", help="the combined braking and haptic guidance in the lab arena, "
+                                       "side by side with the user alone")
     demo.add_argument("--out", default="sharewalk-demo", help="output folder (default: %(default)s)")
     demo.add_argument("--seed", type=int, default=None, help="override the demo seed")
     demo.add_argument("--json", action="store_true", help="print the metrics as one JSON object")
@@ -65,6 +65,17 @@ def _parser() -> argparse.ArgumentParser:
     exp.add_argument("--seed", type=int, default=0, help="root seed (default: %(default)s)")
     exp.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
+    plan = sub.add_parser("plan", help="plan a safe, comfortable clothoid path on a map (thesis §3.3)")
+    plan.add_argument("map", help="a map TOML file or the name of a bundled map (see `sharewalk maps`)")
+    plan.add_argument("--from", dest="start", required=True, metavar="X,Y,THETA_DEG",
+                      help="the walker's pose: x [m], y [m], heading [deg]")
+    plan.add_argument("--to", dest="goal", required=True, metavar="PLACE|X,Y", help="a place name or a point [m]")
+    plan.add_argument("--out", default=None, help="output folder (default: out/plan)")
+    plan.add_argument("--json", action="store_true", help="print the plan as one JSON object")
+
+    maps = sub.add_parser("maps", help="list the bundled maps")
+    maps.add_argument("--json", action="store_true", help="print the maps as one JSON list")
+
     params = sub.add_parser("params", help="list every scenario key with its default, unit and "
                                            "thesis source")
     params.add_argument("--json", action="store_true", help="print the list as one JSON object")
@@ -78,7 +89,8 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
     if args.list or not args.name:
         table = Table(title="experiments", title_justify="left")
-        for col in ("name", "reproduces", "default runs", "description"):
+        table.add_column("name", no_wrap=True)
+        for col in ("reproduces", "default runs", "description"):
             table.add_column(col)
         for e in EXPERIMENTS.values():
             table.add_row(e.name, e.reproduces, str(e.default_runs), e.title)
@@ -103,6 +115,82 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     else:
         sys.stdout.write(markdown_table(result.rows, result.columns))
         sys.stdout.write("wrote " + ", ".join(str(f) for f in files) + "\n")
+    return EXIT_OK
+
+
+def _numbers(text: str, n: int, option: str) -> list[float]:
+    import math
+
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != n or not all(math.isfinite(v) for v in values):
+        raise InputError(f"{option}: expected {n} comma-separated numbers, got {text!r}")
+    return values
+
+
+def _open_map(name_or_file: str):
+    from .planning import bundled_maps, load_bundled_map, load_map
+
+    if name_or_file in bundled_maps():
+        return load_bundled_map(name_or_file)
+    if not FsPath(name_or_file).exists():
+        raise InputError(f"map {name_or_file!r}: no such file, and not a bundled map {bundled_maps()}")
+    return load_map(name_or_file)
+
+
+def cmd_plan(args: argparse.Namespace) -> int:
+    import math
+
+    from .io.outputs import json_ready
+    from .planning import MapError, PlanningError, plan_path
+
+    x, y, theta_deg = _numbers(args.start, 3, "--from")
+    goal: Any = args.goal
+    if "," in goal:
+        goal = tuple(_numbers(goal, 2, "--to"))
+    try:
+        m = _open_map(args.map)
+        plan = plan_path(m, start=(x, y, math.radians(theta_deg)), goal=goal)
+    except (MapError, PlanningError) as exc:
+        raise InputError(str(exc)) from None
+    out = FsPath(args.out) if args.out else FsPath("out") / "plan"
+    out.mkdir(parents=True, exist_ok=True)
+    data = json_ready(plan.to_json())
+    (out / "plan.json").write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+    from .viz.plans import plot_plan
+    from .viz.plots import save
+
+    save(plot_plan(m, plan), str(out / "plan.png"))
+    if args.json:
+        sys.stdout.write(json.dumps(data) + "\n")
+    else:
+        table = Table(title=f"plan on {m.name}", title_justify="left")
+        table.add_column("quantity")
+        table.add_column("value", justify="right")
+        for key in ("length_m", "max_curvature_per_m", "min_clearance_m", "planning_time_s"):
+            table.add_row(key, f"{data[key]:.4g}")
+        table.add_row("waypoints", str(len(data["waypoints"])))
+        out_console.print(table)
+        out_console.print(f"wrote {out / 'plan.json'}, {out / 'plan.png'}", markup=False)
+    return EXIT_OK
+
+
+def cmd_maps(args: argparse.Namespace) -> int:
+    from .io.outputs import json_ready
+    from .planning import bundled_maps, load_bundled_map
+
+    maps = [load_bundled_map(n) for n in bundled_maps()]
+    if args.json:
+        sys.stdout.write(json.dumps(json_ready([m.to_json() for m in maps])) + "\n")
+        return EXIT_OK
+    table = Table(title="bundled maps", title_justify="left")
+    for col in ("name", "places", "obstacles", "description"):
+        table.add_column(col)
+    for m in maps:
+        table.add_row(m.name, ", ".join(m.places), str(len(m.obstacles)), getattr(m, "description", ""))
+    out_console.print(table)
     return EXIT_OK
 
 
@@ -208,7 +296,7 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 
 def demo_scenario() -> dict[str, Any]:
-    """The bundled demo scenario (a drifting, oscillating-speed user on a clothoid path)."""
+    """The bundled demo scenario (combined guidance in the lab arena, chapter 5)."""
     import tomllib
 
     text = resources.files("sharewalk").joinpath("data/scenarios/demo.toml").read_text("utf-8")
@@ -220,9 +308,10 @@ def cmd_demo(args: argparse.Namespace) -> int:
         raise InputError("--seed: expected an integer >= 0")
     base = demo_scenario()
     runs: dict[str, Result] = {}
-    for strategy in ("none", "path_following"):
+    for strategy in ("none", base["controller"]["strategy"]):
         data = json.loads(json.dumps(base))
-        data["controller"] = {"strategy": strategy}
+        if strategy == "none":
+            data["controller"] = {"strategy": "none"}
         scenario = parse_scenario(data, source="demo.toml")
         runs[strategy] = _run_scenario(scenario, seed=args.seed, batch=None, show_progress=True)
     _finish(runs, FsPath(args.out), args.json)
@@ -236,7 +325,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_OK
     try:
-        commands = {"run": cmd_run, "demo": cmd_demo, "params": cmd_params, "experiment": cmd_experiment}
+        commands = {"run": cmd_run, "demo": cmd_demo, "params": cmd_params, "experiment": cmd_experiment,
+                    "plan": cmd_plan, "maps": cmd_maps}
         return commands[args.command](args)
     except ScenarioError as exc:
         err_console.print(f"error: invalid scenario\n{exc}", markup=False)

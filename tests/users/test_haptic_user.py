@@ -47,8 +47,8 @@ def test_right_cue_turns_right_and_confusion_turns_the_other_way():
 
 
 def test_compliance_probability_over_a_population():
-    s = quiet(reaction=0.0, comply_probability=0.7, confuse_probability=0.0)
-    rows = drive(s, lambda t: 1.0, batch=2000, t_end=0.05)
+    s = quiet(reaction=1.0, comply_probability=0.7, confuse_probability=0.0)
+    rows = drive(s, lambda t: 1.0, batch=2000, t_end=1.5)  # one decision, at t = 1 s
     complied = rows[-1][2] != 0
     assert complied.mean() == pytest.approx(0.7, abs=0.04)
 
@@ -98,3 +98,18 @@ def test_simulated_devices_factory():
     assert set(d) == {"brake", "bracelet"}
     with pytest.raises(ValueError):
         simulated_devices(("teleporter",), 1)
+
+
+def test_an_ignored_cue_is_reconsidered_after_each_reaction_time():
+    s = quiet(reaction=0.5, comply_probability=0.5, confuse_probability=0.0)
+    rows = drive(s, lambda t: 1.0, batch=400, t_end=3.0)
+    responding = rows[-1][2] != 0
+    # after 3 s of vibration there were 5 decisions: 1 - 0.5**5 ~ 97 % respond
+    assert responding.mean() == pytest.approx(1 - 0.5**5, abs=0.04)
+
+
+def test_a_misread_cue_is_reconsidered_too():
+    s = quiet(reaction=0.5, comply_probability=1.0, confuse_probability=0.5)
+    rows = drive(s, lambda t: 1.0, batch=400, t_end=3.0)
+    right_way = rows[-1][2] == 1.0
+    assert right_way.mean() == pytest.approx(1 - 0.5**5, abs=0.04)

@@ -146,3 +146,122 @@ def delay_compensation(runs: int, seed: int) -> ExperimentResult:
 
     return ExperimentResult("delay-compensation", "Ideal, delayed (100 ms) and compensated braking", rows, columns,
                             summary, {"trajectories": figure})
+
+
+# ------------------------------------------------------------------ guidance comparison
+#: Routes through the lab arena (start place, start heading [rad], goal place).
+LAB_ROUTES = (("home", 0.0, "corner_ne"), ("corner_se", math.pi, "corner_nw"), ("corner_nw", 0.0, "corner_se"))
+#: Table 5.3 of the thesis (experiments with older adults).
+TABLE_5_3 = {
+    "braking": {"mean |l_y| [m]": 0.24, "std |l_y| [m]": 0.10, "brakes interventions": 20.30,
+                "brakes active [%]": 21.22},
+    "haptic": {"mean |l_y| [m]": 0.59, "std |l_y| [m]": 0.27, "bracelets interventions": 7.0,
+               "bracelets active [%]": 45.95},
+    "braking_haptic": {"mean |l_y| [m]": 0.25, "std |l_y| [m]": 0.06, "brakes interventions": 10.67,
+                       "bracelets interventions": 8.35, "brakes active [%]": 12.59, "bracelets active [%]": 24.71},
+}
+#: The simulated participants: drifting walkers who respond to the bracelets, with a
+#: population spread of 30 % on reaction time, turn rate, drift and probabilities, and
+#: the slower walking-like speed of older adults with a rollator (0.8 +- 0.3 m/s, 0.3 Hz).
+LAB_SPEED = OscillatingSpeed(mean=0.8, amplitude=0.3, frequency=0.3)
+
+
+def lab_routes():
+    """Planned paths through the lab arena and their start poses (§5.5: paths from the
+    planner of [19] in an arena with three tables)."""
+    from ..planning import load_bundled_map, plan_path
+
+    lab = load_bundled_map("lab")
+    routes = []
+    for start_place, heading, goal in LAB_ROUTES:
+        x, y = lab.places[start_place]
+        plan = plan_path(lab, start=(x, y, heading), goal=goal)
+        routes.append((f"{start_place}->{goal}", plan.path, (x, y, heading)))
+    return lab, routes
+
+
+def guidance_strategies() -> dict[str, Any]:
+    """The three guidances of §5.5 with the thresholds of §5.5.1."""
+    from ..control.guidance import BrakingHapticGuidance, BrakingHapticParams, HapticGuidance, HapticParams
+
+    return {
+        "braking": lambda p: BrakingGuidance(p, BrakingParams(theta_q1=D(20), theta_q2=D(40))),
+        "haptic": lambda p: HapticGuidance(p, HapticParams(haptic_theta_q1=D(20), haptic_theta_q2=D(30))),
+        "braking_haptic": lambda p: BrakingHapticGuidance(p, BrakingHapticParams(
+            theta_q1=D(20), theta_q2=D(40), haptic_theta_q1=D(20), haptic_theta_q2=D(30))),
+    }
+
+
+@register("guidance-comparison", "Braking, haptic and combined guidance in the lab arena (Table 5.3, Fig 5.17)",
+          "Table 5.3 and Fig 5.17", default_runs=30)
+def guidance_comparison(runs: int, seed: int) -> ExperimentResult:
+    """``runs`` simulated users, each on every lab route with each guidance; user ``i`` is
+    the same person (same traits, same noise) in every run, so the comparison is paired.
+
+    The simulated people do not see the tables, so a walker that touches one walks on
+    (``stop_on_collision`` off): every run covers the whole route, as in the thesis's
+    experiments, and contacts are reported as a safety figure of their own."""
+    from ..sim.world import World
+    from ..users.haptic import HapticResponse, HapticResponsiveSteering
+
+    lab, routes = lab_routes()
+    world = World(lab.obstacle_polygons())
+    steering = HapticResponsiveSteering(haptic=HapticResponse(spread=0.3))
+    per: dict[str, list[dict[str, Any]]] = {}
+    examples: dict[str, Result] = {}
+    for name, make in guidance_strategies().items():
+        per[name] = []
+        for label, path, pose in routes:
+            user = SimulatedUser(path, LAB_SPEED, steering)
+            r = simulate_walkers(path, BrakedWalker(), user, make(path), np.tile(pose, (runs, 1)),
+                                 SimSettings(duration=60.0, actuation_delay=DELAY_S, stop_on_collision=False),
+                                 seed=seed, world=world,
+                                 info={"strategy": name, "route": label})
+            per[name].extend(r.per_walker)
+            if label == routes[0][0]:
+                examples[name] = r
+    rows = []
+    for name, ms in per.items():
+        row: dict[str, Any] = {"strategy": name}
+        for column, key, scale in (("mean |l_y| [m]", "mean_abs_lateral_error_m", 1.0),
+                                   ("brakes interventions", "braking_actions", 1.0),
+                                   ("bracelets interventions", "haptic_activations", 1.0),
+                                   ("brakes active [%]", "brake_time_fraction", 100.0),
+                                   ("bracelets active [%]", "haptic_time_fraction", 100.0)):
+            values = [scale * m.get(key, 0.0) for m in ms]
+            row[column], row[column + " std"] = mean_std(values)
+        row["std |l_y| [m]"] = row.pop("mean |l_y| [m] std")
+        row["runs with contact [%]"] = 100.0 * float(np.mean([m["collisions"] > 0 for m in ms]))
+        row["min clearance [m]"] = float(np.mean([m["min_clearance_m"] for m in ms]))
+        row["completed [%]"] = 100.0 * float(np.mean([m["completed"] for m in ms]))
+        rows.append(row)
+    by = {r["strategy"]: r for r in rows}
+    summary = {
+        "users": runs, "routes": [r[0] for r in routes], "runs_per_strategy": runs * len(routes),
+        "combined_vs_braking_lateral_ratio": by["braking_haptic"]["mean |l_y| [m]"] / by["braking"]["mean |l_y| [m]"],
+        "combined_vs_haptic_lateral_ratio": by["braking_haptic"]["mean |l_y| [m]"] / by["haptic"]["mean |l_y| [m]"],
+        "combined_vs_braking_brake_ratio": (by["braking_haptic"]["brakes interventions"]
+                                            / max(by["braking"]["brakes interventions"], 1e-12)),
+        "thesis_table_5_3": TABLE_5_3,
+        "user_population": {"drift_sigma_radps": steering.sigma, "drift_tau_s": steering.tau,
+                            **{k: getattr(steering.haptic, k) for k in ("reaction", "turn_rate", "comply_probability",
+                                                                        "confuse_probability", "spread")},
+                            "speed_mean_mps": LAB_SPEED.mean, "speed_amplitude_mps": LAB_SPEED.amplitude},
+        "delay_s": DELAY_S,
+    }
+    columns = ["strategy", "mean |l_y| [m]", "std |l_y| [m]", "brakes interventions", "brakes interventions std",
+               "bracelets interventions", "bracelets interventions std", "brakes active [%]", "brakes active [%] std",
+               "bracelets active [%]", "bracelets active [%] std", "runs with contact [%]", "min clearance [m]",
+               "completed [%]"]
+    names = list(per)
+
+    def bars():
+        from ..viz.experiments import plot_guidance_bars
+        return plot_guidance_bars(rows, names)
+
+    def trajectories():
+        from ..viz.plots import plot_trajectory
+        return plot_trajectory([examples[n] for n in names], names, walkers=4)
+
+    return ExperimentResult("guidance-comparison", "Braking, haptic and combined guidance (simulated participants)",
+                            rows, columns, summary, {"interventions": bars, "trajectories": trajectories})

@@ -54,7 +54,8 @@ class SimSettings:
                            doc="log one step in this many (metrics use the logged steps)", ge=1)
     goal_tolerance: float = param(1.0, unit="m", symbol="", source="chosen",
                                   doc="distance to the path end that counts as arrival", gt=0.0)
-    stop_at_path_end: bool = param(True, unit="", doc="stop a walker when it reaches the path end")
+    stop_at_path_end: bool = param(True, unit="", doc="stop a walker when it passes the normal line at the "
+                                                      "path end (completed if within goal_tolerance)")
     stop_on_collision: bool = param(True, unit="", doc="stop a walker when it collides")
     global_projection_every: int = param(
         25, unit="", symbol="", source="chosen",
@@ -171,9 +172,11 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         s_static = proj.s
         clearance = world.clearance(walker.geometry, state) if world is not None else None
         if settings.stop_at_path_end:
-            arrived = active & (proj.s >= path.length - 1e-9) & (proj.distance <= settings.goal_tolerance)
-            completed |= arrived
-            active &= ~arrived
+            # past the normal line at the path end, the trial is over; it counts as completed
+            # when the walker is within goal_tolerance of the end
+            finished = active & (proj.s >= path.length - 1e-9)
+            completed |= finished & (proj.distance <= settings.goal_tolerance)
+            active &= ~finished
         if clearance is not None:
             min_clearance = np.where(active, np.minimum(min_clearance, clearance), min_clearance)
             hit = active & (clearance <= 0.0)
@@ -274,4 +277,11 @@ class _Log:
         self.n += 1
 
     def arrays(self) -> dict[str, FloatArray]:
-        return {k: v[: self.n] for k, v in self.cols.items()}
+        out = {k: np.empty((0, self.batch)) for k in LOG_COLUMNS}  # an empty run still has its columns
+        out.update({k: v[: self.n] for k, v in self.cols.items()})
+        return out
+
+
+#: Columns every log has (see :class:`~sharewalk.sim.result.Result`).
+LOG_COLUMNS = ("t", "x", "y", "theta", "v", "omega", "s", "l_y", "distance", "theta_tilde", "e_theta",
+               "authority", "active", "v_user", "omega_user")

@@ -309,6 +309,8 @@ class Scenario:
         return dataclasses.replace(self, **changes)
 
 
+_CONFIG = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
+
 _SECTIONS = ("sim", "path", "vehicle", "user", "controller", "map", "localization")
 
 #: ``[localization] model``: what pose the controller sees.
@@ -361,23 +363,6 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
                             problems) or SimSettings()
     problems.extend(log_size_problems(settings, batch))
 
-    # [path]
-    path = None
-    sec = _section(data, "path", problems)
-    path_model = create_model("PathConfig", __config__=ConfigDict(extra="forbid", strict=True, allow_inf_nan=False),
-                              waypoints=(list[list[float]], ...),
-                              start_heading_deg=(float | None, None),
-                              spacing_m=(float, Field(0.02, ge=0.001, le=0.1)))
-    try:
-        pc = path_model.model_validate(sec)
-        try:
-            heading = None if pc.start_heading_deg is None else math.radians(pc.start_heading_deg)
-            path = Path.from_waypoints(pc.waypoints, start_heading=heading, spacing=pc.spacing_m)
-        except PathError as exc:
-            problems.append(("path.waypoints", str(exc)))
-    except ValidationError as exc:
-        problems.extend(_pydantic_problems(exc, ("path",)))
-
     # [vehicle]
     sec = _section(data, "vehicle", problems)
     model_name = _select(sec, "model", WALKERS, ("vehicle",), problems)
@@ -407,20 +392,55 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
     speed = build_params(SPEED_PROFILES[profile], speed_sec, ("user", "speed"), problems) if profile else None
 
     # [map]
-    world = None
+    world, map_data = None, None
     sec = _section(data, "map", problems, required=False)
     if sec:
-        map_model = create_model("MapConfig", __config__=ConfigDict(extra="forbid", strict=True, allow_inf_nan=False),
+        map_model = create_model("MapConfig", __config__=_CONFIG,
+                                 file=(str | None, None), name=(str | None, None),
                                  obstacles=(list[list[list[float]]], Field(default_factory=list)))
         try:
             mc = map_model.model_validate(sec)
-            if mc.obstacles:
-                try:
-                    world = World(mc.obstacles)
-                except ValueError as exc:
-                    problems.append(("map.obstacles", str(exc)))
         except ValidationError as exc:
             problems.extend(_pydantic_problems(exc, ("map",)))
+            mc = None
+        if mc is not None:
+            map_data = _load_map_section(mc, source, problems)
+            polygons = list(mc.obstacles)
+            if map_data is not None:
+                polygons = map_data.obstacle_polygons() + polygons
+            if polygons:
+                try:
+                    world = World(polygons)
+                except ValueError as exc:
+                    problems.append(("map.obstacles", str(exc)))
+
+    # [path]
+    path = None
+    sec = _section(data, "path", problems)
+    path_model = create_model("PathConfig", __config__=_CONFIG,
+                              waypoints=(list[list[float]] | None, None),
+                              plan_to=(str | list[float] | None, None),
+                              start_heading_deg=(float | None, None),
+                              spacing_m=(float, Field(0.02, ge=0.001, le=0.1)))
+    try:
+        pc = path_model.model_validate(sec)
+    except ValidationError as exc:
+        problems.extend(_pydantic_problems(exc, ("path",)))
+        pc = None
+    if pc is not None:
+        if (pc.waypoints is None) == (pc.plan_to is None):
+            problems.append(("path", "give either waypoints = [[x, y], ...] or plan_to = \"place\" (with [map])"))
+        elif pc.waypoints is not None:
+            try:
+                heading = None if pc.start_heading_deg is None else math.radians(pc.start_heading_deg)
+                path = Path.from_waypoints(pc.waypoints, start_heading=heading, spacing=pc.spacing_m)
+            except PathError as exc:
+                problems.append(("path.waypoints", str(exc)))
+        elif map_data is None:
+            if "map" not in data:
+                problems.append(("path.plan_to", "planning needs a map: add [map] file = \"...\" or name = \"lab\""))
+        elif geometry is not None:
+            path = _plan(map_data, pose, pc.plan_to, geometry, pc.start_heading_deg, problems)
 
     # [localization]
     estimator = None
@@ -451,6 +471,45 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
                     controller=controller, strategy=strategy or "", pose=pose, settings=settings,
                     seed=seed, batch=batch, world=world, monitor_approach_gain=approach,
                     estimator=estimator, source=source, raw=data)
+
+
+def _load_map_section(mc: Any, source: str | None, problems: list[tuple[str, str]]) -> Any:
+    """The map of ``[map] file`` (relative to the scenario's folder) or ``[map] name``."""
+    from ..planning import MapError, bundled_maps, load_bundled_map, load_map
+
+    if mc.file is not None and mc.name is not None:
+        problems.append(("map", "give either file or name, not both"))
+        return None
+    try:
+        if mc.name is not None:
+            if mc.name not in bundled_maps():
+                problems.append(("map.name", f"expected one of the bundled maps {bundled_maps()}, got {mc.name!r}"))
+                return None
+            return load_bundled_map(mc.name)
+        if mc.file is not None:
+            file = FsPath(mc.file)
+            if not file.is_absolute() and source is not None:
+                file = FsPath(source).parent / file
+            return load_map(file)
+    except MapError as exc:
+        problems.append(("map.file" if mc.file is not None else "map.name", str(exc)))
+    return None
+
+
+def _plan(map_data: Any, pose: tuple[float, float, float], goal: Any, geometry: WalkerGeometry,
+          start_heading_deg: float | None, problems: list[tuple[str, str]]) -> Path | None:
+    """Plan the path from the vehicle pose to ``[path] plan_to`` (thesis §3.3)."""
+    from ..planning import PlanningError, plan_path
+
+    heading = pose[2] if start_heading_deg is None else math.radians(start_heading_deg)
+    try:
+        return plan_path(map_data, start=(pose[0], pose[1], heading),
+                         goal=goal if isinstance(goal, str) else tuple(goal), geometry=geometry).path
+    except PlanningError as exc:
+        problems.append(("path.plan_to", str(exc)))
+    except ValueError as exc:
+        problems.append(("path.plan_to", str(exc)))
+    return None
 
 
 def _compatibility(strategy: str, controller: Any, walker: Walker) -> list[tuple[str, str]]:

@@ -6,7 +6,10 @@ left"; ``-1``: right), the person registers it after a reaction time and then, w
 probability ``comply_probability``, turns towards the indicated side at ``turn_rate``
 (on top of their drift) until they register that the bracelet stopped. With probability
 ``confuse_probability`` a complying person misreads the side and turns the wrong way,
-as the participant of Exp4 in Fig 5.13 did; otherwise they ignore the cue and drift on.
+as the participant of Exp4 in Fig 5.13 did. A person who ignores a cue drifts on. While
+the bracelet keeps vibrating, a person who ignored it or turns the wrong way decides
+again after every further reaction time (a vibration that does not stop tells them that
+what they do is not what is asked); one who turns the right way goes on turning.
 
 Defaults and their sources:
 
@@ -96,6 +99,7 @@ class HapticUserState(NamedTuple):
     changed_at: FloatArray  # time [s] it last changed
     registered: FloatArray  # the cue the person has reacted to
     response: FloatArray  # -1, 0, +1: the side the person is turning to
+    decided_at: FloatArray  # time [s] of the last decision about the current cue
     traits: WalkerTraits
 
 
@@ -111,7 +115,7 @@ class HapticResponsiveSteering(DriftSteering):
     def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> HapticUserState:
         traits = draw_population(self, noise)
         z = np.zeros(batch)
-        return HapticUserState(np.full(batch, self.bias), z, z, z, z, traits)
+        return HapticUserState(np.full(batch, self.bias), z, z, z, z, z, traits)
 
     def step(self, state: HapticUserState, obs: Observation, dt: float, noise: NormalStream,
              cues: Mapping[str, Any] | None = None) -> tuple[HapticUserState, FloatArray]:
@@ -124,13 +128,18 @@ class HapticResponsiveSteering(DriftSteering):
         t = obs.t
         changed = raw != state.cue
         changed_at = np.where(changed, t, state.changed_at)
-        ready = (t - changed_at >= tr.reaction - 1e-12) & (raw != state.registered)
+        new_cue = (t - changed_at >= tr.reaction - 1e-12) & (raw != state.registered)
+        # an ignored or misread, still vibrating cue is reconsidered after every reaction time
+        again = ((raw != 0) & (raw == state.registered) & (state.response != raw)
+                 & (t - state.decided_at >= tr.reaction - 1e-12))
+        ready = new_cue | again
         side = np.where(u_confuse < tr.confuse, -raw, raw)
         new_response = np.where((raw != 0) & (u_comply < tr.comply), side, 0.0)
         response = np.where(ready, new_response, state.response)
         registered = np.where(ready, raw, state.registered)
+        decided_at = np.where(ready, t, state.decided_at)
         omega = drift + response * tr.turn_rate
-        return HapticUserState(drift, raw, changed_at, registered, response, tr), omega
+        return HapticUserState(drift, raw, changed_at, registered, response, decided_at, tr), omega
 
 
 def population_table(steering: HapticResponsiveSteering, batch: int, seed: int = 0) -> list[dict[str, float]]:
