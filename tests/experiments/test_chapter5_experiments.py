@@ -56,3 +56,29 @@ def test_cli_experiment_list_and_errors(capsys, tmp_path):
     assert main(["experiment", "delay-compensation", "--runs", "2", "--out", str(tmp_path), "--json"]) == 0
     summary = json.loads(capsys.readouterr().out)
     assert summary["experiment"] == "delay-compensation" and (tmp_path / "table.csv").exists()
+
+
+@pytest.fixture(scope="module")
+def comparison():
+    return run_experiment("guidance-comparison", runs=8, seed=0)
+
+
+def test_guidance_comparison_lateral_error_table_5_3(comparison):
+    """Table 5.3: combined guidance keeps |l_y| close to braking only (within 25 %) and well
+    below haptic only (less than half)."""
+    by = {r["strategy"]: r for r in comparison.rows}
+    braking, haptic, combined = by["braking"], by["haptic"], by["braking_haptic"]
+    assert combined["mean |l_y| [m]"] == pytest.approx(braking["mean |l_y| [m]"], rel=0.25)
+    assert combined["mean |l_y| [m]"] < 0.5 * haptic["mean |l_y| [m]"]
+    # the bracelets are on for a larger share of time in haptic-only guidance (Fig 5.17b)
+    assert haptic["bracelets active [%]"] > combined["bracelets active [%]"]
+    assert braking["bracelets interventions"] == 0 and haptic["brakes interventions"] == 0
+    assert comparison.summary["runs_per_strategy"] == 8 * 3
+
+
+@pytest.mark.xfail(strict=True, reason="not reproduced: the simulated users react too slowly for the cue at "
+                   "30 deg to prevent the brakes at 40 deg; the thesis's participants halved the braking "
+                   "(Table 5.3). See the closing note of issue 3.")
+def test_guidance_comparison_combined_brakes_less_often(comparison):
+    by = {r["strategy"]: r for r in comparison.rows}
+    assert by["braking_haptic"]["brakes interventions"] < 0.8 * by["braking"]["brakes interventions"]
