@@ -171,3 +171,15 @@ def test_invalid_observation_releases_the_brakes():
     bad = obs._replace(x=np.array([np.nan]))
     st, cmd = g.step(st, bad, 0.007)
     assert cmd.actuators["brake"][0] == 0 and cmd.authority[0] == 0
+
+
+def test_sharp_switch_sets_the_sign_only_at_jumps():
+    from sharewalk.control.hybrid import sharp_switch
+
+    lo, hi, eps = D(5), D(40), D(22.5)
+    q, s = sharp_switch(np.zeros(2), np.zeros(2), np.array([D(45), -D(45)]), lo, hi, eps)
+    assert q.tolist() == [1, 1] and s.tolist() == [-1, 1]  # brake against the error
+    q2, s2 = sharp_switch(q, s, np.array([-D(30), D(30)]), lo, hi, eps)  # error changed sign, no jump
+    assert q2.tolist() == [1, 1] and s2.tolist() == [-1, 1]  # the sign is held
+    q3, s3 = sharp_switch(q2, s2, np.array([D(5), -D(1)]), lo, hi, eps)
+    assert q3.tolist() == [0, 0] and s3.tolist() == [0, 0]  # released inside theta_q1 < epsilon

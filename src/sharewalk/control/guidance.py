@@ -37,7 +37,7 @@ from ..geometry.frenet import advance_abscissa
 from ..geometry.path import Path
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
 from .base import Command, Observation, sanitize
-from .hybrid import dead_zone_sign, hysteresis
+from .hybrid import sharp_switch
 from .laws import frame_signals, frame_terms, initial_abscissa
 
 FloatArray = NDArray[np.float64]
@@ -254,9 +254,8 @@ class BrakingGuidance(_ChapterFiveGuidance):
         obs, valid = sanitize(obs)
         p = self.params
         f, s_dot, e = self._errors(state, obs)
-        q = hysteresis(state.q, np.abs(e), p.theta_q1, p.theta_q2)
         # at a jump sigma+ = -g(e, epsilon_q); in between it is held (zero flow, slip 4)
-        sigma = np.where(q != state.q, -dead_zone_sign(e, p.epsilon), state.sigma)
+        q, sigma = sharp_switch(state.q, state.sigma, e, p.theta_q1, p.theta_q2, p.epsilon)
         return self._finish(state, f, s_dot, e, obs, dt, q, sigma, state.p, state.psi, valid)
 
 
@@ -291,8 +290,7 @@ class HapticGuidance(_ChapterFiveGuidance):
         obs, valid = sanitize(obs)
         prm = self.params
         f, s_dot, e = self._errors(state, obs)
-        p = hysteresis(state.p, np.abs(e), prm.haptic_theta_q1, prm.haptic_theta_q2)
-        psi = np.where(p != state.p, -dead_zone_sign(e, prm.epsilon), state.psi)
+        p, psi = sharp_switch(state.p, state.psi, e, prm.haptic_theta_q1, prm.haptic_theta_q2, prm.epsilon)
         return self._finish(state, f, s_dot, e, obs, dt, state.q, state.sigma, p, psi, valid)
 
 
@@ -315,10 +313,6 @@ class BrakingHapticGuidance(_ChapterFiveGuidance):
         obs, valid = sanitize(obs)
         prm = self.params
         f, s_dot, e = self._errors(state, obs)
-        abs_e = np.abs(e)
-        g = -dead_zone_sign(e, prm.epsilon)
-        q = hysteresis(state.q, abs_e, prm.theta_q1, prm.theta_q2)
-        sigma = np.where(q != state.q, g, state.sigma)
-        p = hysteresis(state.p, abs_e, prm.haptic_theta_q1, prm.haptic_theta_q2)
-        psi = np.where(p != state.p, g, state.psi)
+        q, sigma = sharp_switch(state.q, state.sigma, e, prm.theta_q1, prm.theta_q2, prm.epsilon)
+        p, psi = sharp_switch(state.p, state.psi, e, prm.haptic_theta_q1, prm.haptic_theta_q2, prm.epsilon)
         return self._finish(state, f, s_dot, e, obs, dt, q, sigma, p, psi, valid)

@@ -31,6 +31,16 @@ def hysteresis(q: FloatArray, abs_e: FloatArray, low: float, high: float) -> Flo
     return np.where(on, 1.0, np.where(off, 0.0, q))
 
 
+def sharp_switch(mode: FloatArray, sign: FloatArray, e_theta: FloatArray, low: float, high: float,
+                 epsilon: float) -> tuple[FloatArray, FloatArray]:
+    """The sharp-allocation automaton of (5.3) (brakes: ``q``, ``sigma``) and of (5.10)
+    (bracelets: ``p``, ``psi``): the mode follows :func:`hysteresis` on ``|e_theta|``; at a
+    jump the held sign is reset to ``-g(e_theta, epsilon)``, otherwise it keeps its value
+    (zero flow)."""
+    new = hysteresis(mode, np.abs(e_theta), low, high)
+    return new, np.where(new != mode, -dead_zone_sign(e_theta, epsilon), sign)
+
+
 def jumped(q_before: FloatArray, q_after: FloatArray) -> NDArray[np.bool_]:
     """Where the automaton jumped at this step."""
     return q_before != q_after
