@@ -13,7 +13,7 @@ def test_core_imports_without_matplotlib():
         "            raise ImportError('blocked ' + name)\n"
         "sys.meta_path.insert(0, Block())\n"
         "import sharewalk, sharewalk.geometry, sharewalk.models, sharewalk.control, sharewalk.users\n"
-        "import sharewalk.sim, sharewalk.metrics\n"
+        "import sharewalk.sim, sharewalk.metrics, sharewalk.planning, sharewalk.devices, sharewalk.localization\n"
         "sc = sharewalk.parse_scenario({'path': {'waypoints': [[0, 0], [5, 0]]},"
         " 'vehicle': {'model': 'unicycle', 'pose': [0, 0.2, 0]}, 'user': {'model': 'straight'},"
         " 'controller': {'strategy': 'path_following'}, 'sim': {'duration_s': 1.0}})\n"
