@@ -108,7 +108,7 @@ def cmd_experiment(args: argparse.Namespace) -> int:
     with err_console.status(f"running {args.name}", spinner="line"):
         result = run_experiment(args.name, runs=args.runs, seed=args.seed)
     out = FsPath(args.out) if args.out else FsPath("out") / "experiments" / args.name
-    files = write_experiment(result, out)
+    files = _writing(out, lambda: write_experiment(result, out))
     if args.json:
         sys.stdout.write(json.dumps(json_ready({"experiment": result.name, "rows": result.rows,
                                                 **result.summary})) + "\n")
@@ -116,6 +116,14 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         sys.stdout.write(markdown_table(result.rows, result.columns))
         sys.stdout.write("wrote " + ", ".join(str(f) for f in files) + "\n")
     return EXIT_OK
+
+
+def _writing(out: FsPath, write: Callable[[], Any]) -> Any:
+    """Run ``write``; a folder that cannot be written is an input error (exit 2)."""
+    try:
+        return write()
+    except OSError as exc:
+        raise InputError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
 
 
 def _numbers(text: str, n: int, option: str) -> list[float]:
@@ -156,13 +164,16 @@ def cmd_plan(args: argparse.Namespace) -> int:
     except (MapError, PlanningError) as exc:
         raise InputError(str(exc)) from None
     out = FsPath(args.out) if args.out else FsPath("out") / "plan"
-    out.mkdir(parents=True, exist_ok=True)
     data = json_ready(plan.to_json())
-    (out / "plan.json").write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
     from .viz.plans import plot_plan
     from .viz.plots import save
 
-    save(plot_plan(m, plan), str(out / "plan.png"))
+    def write() -> None:
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "plan.json").write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
+        save(plot_plan(m, plan), str(out / "plan.png"))
+
+    _writing(out, write)
     if args.json:
         sys.stdout.write(json.dumps(data) + "\n")
     else:
@@ -273,7 +284,7 @@ def _metrics_table(runs: dict[str, Result]) -> Table:
 def _finish(runs: dict[str, Result], out: FsPath, as_json: bool) -> None:
     from .io.outputs import json_ready, write_outputs
 
-    files = write_outputs(out, runs)
+    files = _writing(out, lambda: write_outputs(out, runs))
     if as_json:
         metrics = next(iter(runs.values())).metrics if len(runs) == 1 else {
             n: r.metrics for n, r in runs.items()}

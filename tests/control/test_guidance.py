@@ -183,3 +183,18 @@ def test_sharp_switch_sets_the_sign_only_at_jumps():
     assert q2.tolist() == [1, 1] and s2.tolist() == [-1, 1]  # the sign is held
     q3, s3 = sharp_switch(q2, s2, np.array([D(5), -D(1)]), lo, hi, eps)
     assert q3.tolist() == [0, 0] and s3.tolist() == [0, 0]  # released inside theta_q1 < epsilon
+
+
+def test_device_metrics_count_every_step_whatever_the_logging_rate():
+    def chatter(every):
+        user = SimulatedUser(PATH, OscillatingSpeed(), DriftSteering())
+        return simulate_walkers(PATH, BrakedWalker(), user, ChatteringBraking(PATH), [FIG_POSE],
+                                SimSettings(duration=5.0, log_every=every), seed=3).metrics
+    full, sparse = chatter(1), chatter(10)
+    for key in ("actuator_switches", "braking_actions", "braking_time_s"):
+        assert full[key] == sparse[key]
+    # a direct switch from one wheel to the other is a new braking action
+    assert full["braking_actions"] > 100
+
+
+FIG_POSE = (1.3, 8.0, 0.0)

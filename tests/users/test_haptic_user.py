@@ -65,9 +65,9 @@ def test_population_spread_draws_different_users_reproducibly():
     a, b = population_table(s, 30, seed=2), population_table(s, 30, seed=2)
     assert a == b
     reaction = np.array([r["reaction_s"] for r in a])
-    assert reaction.min() >= 0.6 * 0.6 - 1e-12 and reaction.max() <= 0.6 * 1.4 + 1e-12
+    assert reaction.min() >= 0.5 * 0.6 - 1e-12 and reaction.max() <= 0.5 * 1.4 + 1e-12
     assert reaction.std() > 0.05
-    assert population_table(HapticResponsiveSteering(), 3)[0]["reaction_s"] == 0.6
+    assert population_table(HapticResponsiveSteering(), 3)[0]["reaction_s"] == 0.5
 
 
 def test_simulated_devices_implement_the_interface():

@@ -26,7 +26,9 @@ def _finite(x: float) -> float | None:
 
 
 def walker_metrics(log: dict[str, FloatArray], i: int, *, path_length: float, dt: float,
-                   completed: bool, collided: bool, min_clearance: float | None) -> dict[str, Any]:
+                   completed: bool, collided: bool, min_clearance: float | None,
+                   devices: dict[str, DeviceCounter] | None = None, steps: int = 0,
+                   step_dt: float | None = None) -> dict[str, Any]:
     """Metrics of walker ``i`` of a batch log (arrays of shape (T, B)).
 
     ``min_clearance`` is the smallest clearance the loop checked (including the check
@@ -54,59 +56,64 @@ def walker_metrics(log: dict[str, FloatArray], i: int, *, path_length: float, dt
         "collisions": int(bool(collided)),
         "min_clearance_m": None if min_clearance is None else _finite(min_clearance),
     }
-    out.update(device_metrics(log, mask, i, dt))
+    if devices:
+        out.update(device_metrics(devices, i, steps, dt if step_dt is None else step_dt))
     return out
 
 
-def _activations(active: NDArray[np.bool_]) -> int:
-    """Rising edges of a boolean series, counting one at the start if already active."""
-    if not len(active):
-        return 0
-    return int(np.count_nonzero(active[1:] & ~active[:-1])) + int(active[0])
+class DeviceCounter:
+    """Counts, at every simulation step (whatever the logging rate), how a device's
+    applied command changes: ``onsets`` (changes to a non-zero value: a brake engaging or
+    switching wheel, a bracelet starting or switching side), ``switches`` (every change,
+    the chattering measure of Fig 5.2) and ``on_steps`` (steps with a non-zero value).
+    Counting starts from the released state and stops when a walker stops."""
+
+    def __init__(self, batch: int) -> None:
+        self.prev = np.zeros(batch)
+        self.onsets = np.zeros(batch, dtype=np.int64)
+        self.switches = np.zeros(batch, dtype=np.int64)
+        self.on_steps = np.zeros(batch, dtype=np.int64)
+
+    def update(self, value: FloatArray, active: NDArray[np.bool_]) -> None:
+        changed = active & (value != self.prev)
+        self.switches += changed
+        self.onsets += changed & (value != 0)
+        self.on_steps += active & (value != 0)
+        self.prev = np.where(active, value, self.prev)
 
 
-def _switches(values: FloatArray) -> int:
-    """Changes of a device command value, from the released state at t = 0."""
-    if not len(values):
-        return 0
-    return int(np.count_nonzero(np.diff(values) != 0)) + int(values[0] != 0)
+def device_metrics(counters: dict[str, DeviceCounter], i: int, steps: int, dt: float) -> dict[str, Any]:
+    """Metrics of the applied device commands of walker ``i`` (chapter 5):
 
-
-def device_metrics(log: dict[str, FloatArray], mask: NDArray[np.bool_], i: int, dt: float) -> dict[str, Any]:
-    """Metrics of the applied device commands (chapter 5):
-
-    ``braking_actions`` (times a brake engaged), ``braking_time_s``,
+    ``braking_actions`` (times a brake engaged or switched wheel), ``braking_time_s``,
     ``mean_braking_time_s`` (their ratio, Table 5.1), ``brake_time_fraction``,
-    ``haptic_activations`` (times a bracelet started vibrating), ``haptic_time_fraction``
-    and ``actuator_switches`` (every change of a brake or bracelet command: the
-    chattering measure of Fig 5.2)."""
+    ``haptic_activations`` (times a bracelet started or switched side),
+    ``haptic_time_fraction`` and ``actuator_switches`` (every change of a brake or
+    bracelet command: the chattering measure of Fig 5.2). ``steps`` is the number of
+    simulated steps of the walker."""
     out: dict[str, Any] = {}
-    n = int(mask.sum())
-    switches = None
-    if "act.brake" in log:
-        sigma = log["act.brake"][mask, i]
-        braking = sigma != 0
-        actions = _activations(braking)
-        time = float(braking.sum() * dt)
+    if "brake" in counters:
+        c = counters["brake"]
+        actions = int(c.onsets[i])
+        time = float(c.on_steps[i] * dt)
         out.update(braking_actions=actions, braking_time_s=time,
                    mean_braking_time_s=time / actions if actions else 0.0,
-                   brake_time_fraction=float(braking.mean()) if n else 0.0)
-        switches = _switches(sigma)
-    if "act.bracelet" in log:
-        psi = log["act.bracelet"][mask, i]
-        vibrating = psi != 0
-        out.update(haptic_activations=_activations(vibrating),
-                   haptic_time_fraction=float(vibrating.mean()) if n else 0.0)
-        switches = (switches or 0) + _switches(psi)
-    if switches is not None:
-        out["actuator_switches"] = switches
+                   brake_time_fraction=float(c.on_steps[i] / steps) if steps else 0.0)
+    if "bracelet" in counters:
+        c = counters["bracelet"]
+        out.update(haptic_activations=int(c.onsets[i]),
+                   haptic_time_fraction=float(c.on_steps[i] / steps) if steps else 0.0)
+    if counters:
+        out["actuator_switches"] = int(sum(int(c.switches[i]) for c in counters.values()))
     return out
 
 
 def aggregate(per_walker: list[dict[str, Any]]) -> dict[str, Any]:
     """Metrics of a batch: one walker's own, or for several walkers the means of the
-    statistics, the maxima of the maxima, totals of the counts, ``completed`` when all
-    walkers completed (with ``completed_fraction``) and ``walkers``."""
+    per-walker statistics (including the mean of their standard deviations), the maxima of
+    the maxima, *totals* of the counts and durations (interventions, collisions, braking
+    actions and time, activations, switches), ``completed`` when all walkers completed
+    (with ``completed_fraction``) and ``walkers``."""
     if len(per_walker) == 1:
         return dict(per_walker[0])
     def mean(key: str) -> float:
@@ -146,12 +153,17 @@ def aggregate(per_walker: list[dict[str, Any]]) -> dict[str, Any]:
 def compute_metrics(log: dict[str, FloatArray], *, path_length: float, dt: float,
                     completed: NDArray[np.bool_], collided: NDArray[np.bool_],
                     min_clearance: NDArray[np.float64] | None = None,
+                    devices: dict[str, DeviceCounter] | None = None,
+                    steps: NDArray[np.int64] | None = None, step_dt: float | None = None,
                     ) -> tuple[dict[str, Any], list[dict[str, Any]]]:
-    """Batch metrics and the per-walker metrics they aggregate."""
+    """Batch metrics and the per-walker metrics they aggregate. ``devices`` are the
+    per-step device counters of the loop, ``steps`` each walker's simulated steps and
+    ``step_dt`` the simulation step (``dt`` is the logging interval)."""
     batch = len(completed)
     per = [walker_metrics(log, i, path_length=path_length, dt=dt, completed=bool(completed[i]),
                           collided=bool(collided[i]),
-                          min_clearance=None if min_clearance is None else float(min_clearance[i]))
+                          min_clearance=None if min_clearance is None else float(min_clearance[i]),
+                          devices=devices, steps=0 if steps is None else int(steps[i]), step_dt=step_dt)
            for i in range(batch)]
     return aggregate(per), per
 

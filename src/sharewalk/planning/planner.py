@@ -51,6 +51,10 @@ FloatArray = NDArray[np.float64]
 JSON_POLYLINE_SPACING_M = 0.05
 
 
+#: A goal closer than this to the start is refused: there is no path to plan [m].
+MIN_TRAVEL_M = 0.05
+
+
 class PlanningError(ValueError):
     """No path can be planned; ``key`` names the input at fault (``start``,
     ``places.restrooms``, ``goal``, ``obstacle``...) and the message says why."""
@@ -246,6 +250,9 @@ def plan_path(map: MapData, start: ArrayLike, goal: str | ArrayLike, params: Pla
     gx, gy, goal_key, goal_name = _goal(map, goal)
     _check_point(map, x0, y0, "start")
     _check_point(map, gx, gy, goal_key)
+    if math.hypot(gx - x0, gy - y0) < MIN_TRAVEL_M:
+        raise PlanningError(goal_key, f"the goal ({gx:g}, {gy:g}) is where the walker stands "
+                            f"(closer than {MIN_TRAVEL_M * 100:g} cm): nothing to plan")
     c0 = float(pose_clearance(map.blocked, x0, y0, th0, geometry))
     if c0 < 0:
         label, _ = map.nearest_obstacle(x0 + geometry.footprint_offset * math.cos(th0),

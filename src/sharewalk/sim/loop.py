@@ -33,6 +33,7 @@ from ..control.base import Command, Controller, Observation
 from ..devices import simulated_devices
 from ..geometry.angles import angle_diff
 from ..geometry.path import Path
+from ..metrics.core import DeviceCounter
 from ..models.walkers import Walker
 from .result import Result, compute_metrics
 from .world import World
@@ -147,6 +148,9 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     passive = Command.passive(batch, names)
     if devices is None:
         devices = simulated_devices(names, batch)
+    counters = {name: DeviceCounter(batch) for name in devices}
+    steps_run = np.zeros(batch, dtype=np.int64)
+    cue_names = tuple(getattr(controller, "cues", ()))
     cues: dict[str, FloatArray] = {}
 
     active = np.ones(batch, dtype=bool)
@@ -195,11 +199,17 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         if settings.delay_steps:
             delay.append(command)
             applied = delay.popleft() if len(delay) > settings.delay_steps else passive
+            if cue_names:  # the actuation delay is the walker's (brakes); cues have their device lag
+                applied = dataclasses.replace(applied, actuators={
+                    **applied.actuators, **{n: command.actuators[n] for n in cue_names if n in command.actuators}})
         if devices:
             for name, device in devices.items():
                 device.command(applied.actuators.get(name, 0.0), t)
             applied = dataclasses.replace(applied, actuators={**applied.actuators,
                                                               **{n: d.state for n, d in devices.items()}})
+            for name, counter in counters.items():
+                counter.update(applied.actuators[name], active)
+        steps_run += active
         new_state, motion = walker.step(state, intent, applied, dt)
 
         if log.wants(k):
@@ -247,7 +257,8 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     meta["effective_delay_s"] = settings.delay_steps * dt
     metrics, per_walker = compute_metrics(arrays, path_length=path.length, dt=dt * settings.log_every,
                                           completed=completed, collided=collided,
-                                          min_clearance=min_clearance if world is not None else None)
+                                          min_clearance=min_clearance if world is not None else None,
+                                          devices=counters, steps=steps_run, step_dt=dt)
     return Result(log=arrays, metrics=metrics, per_walker=per_walker, path=path, world=world,
                   settings=settings, info=meta)
 

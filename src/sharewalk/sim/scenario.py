@@ -437,7 +437,7 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
             except PathError as exc:
                 problems.append(("path.waypoints", str(exc)))
         elif map_data is None:
-            if "map" not in data:
+            if not any(key == "map" or key.startswith("map.") for key, _ in problems):
                 problems.append(("path.plan_to", "planning needs a map: add [map] file = \"...\" or name = \"lab\""))
         elif geometry is not None:
             path = _plan(map_data, pose, pc.plan_to, geometry, pc.start_heading_deg, problems)

@@ -13,10 +13,11 @@ what they do is not what is asked); one who turns the right way goes on turning.
 
 Defaults and their sources:
 
-* ``reaction = 0.6 s``: the bracelet's own lag of 20 ms plus its 35 ms rise time (§3.1),
-  plus a vibrotactile choice reaction (which side?) of about 0.5 s for older adults,
+* ``reaction = 0.5 s``: a vibrotactile choice reaction (which side?) of older adults,
   whose simple reaction times to touch are around 0.3-0.4 s and choice reactions
-  markedly longer.
+  markedly longer. The bracelet's own lag (20 ms plus a 35 ms rise, §3.1) is not part of
+  it: :class:`~sharewalk.devices.SimulatedBracelets` adds it, so a cue is acted on about
+  0.56 s after the controller sends it.
 * ``turn_rate = 25 deg/s``: a deliberate, comfortable change of walking direction; far
   gentler than a braked turn (v/R = 200 deg/s at 1 m/s).
 * ``comply_probability = 0.85``, ``confuse_probability = 0.05``: most cues are followed,
@@ -50,7 +51,7 @@ FloatArray = NDArray[np.float64]
 class HapticResponse:
     """How a person responds to the bracelets (the ``[user.haptic]`` table)."""
 
-    reaction: float = param(0.6, unit="s", symbol="", source="§3.1 bracelet lag + older adults' choice reaction",
+    reaction: float = param(0.5, unit="s", symbol="", source="older adults' vibrotactile choice reaction",
                             doc="time from a bracelet change to the person acting on it", ge=0.0, le=5.0)
     turn_rate: float = param(math.radians(25.0), unit="rad/s", degrees=True, symbol="",
                              source="chosen (comfortable walking turn)",
