@@ -39,8 +39,3 @@ def sharp_switch(mode: FloatArray, sign: FloatArray, e_theta: FloatArray, low: f
     (zero flow)."""
     new = hysteresis(mode, np.abs(e_theta), low, high)
     return new, np.where(new != mode, -dead_zone_sign(e_theta, epsilon), sign)
-
-
-def jumped(q_before: FloatArray, q_after: FloatArray) -> NDArray[np.bool_]:
-    """Where the automaton jumped at this step."""
-    return q_before != q_after

@@ -27,32 +27,37 @@ class NormalStream:
 
     def __init__(self, seeds: list[np.random.SeedSequence], block: int = 512) -> None:
         self._gens = [np.random.default_rng(s) for s in seeds]
-        self._block = int(block)
-        self._buf = np.empty((len(seeds), 0))
-        self._pos = 0
-        self._ubuf = np.empty((len(seeds), 0))
-        self._upos = 0
+        self._normal = _Blocks(self._gens, block, lambda g, n: g.standard_normal(n))
+        self._uniform = _Blocks(self._gens, block, lambda g, n: g.random(n))
 
     def __len__(self) -> int:
         return len(self._gens)
 
     def next(self) -> NDArray[np.float64]:
-        if self._pos >= self._buf.shape[1]:
-            self._buf = np.stack([g.standard_normal(self._block) for g in self._gens])
-            self._pos = 0
-        out = self._buf[:, self._pos]
-        self._pos += 1
-        return out
+        """Standard normal draws of shape ``(B,)``."""
+        return self._normal.next()
 
     def uniform_next(self) -> NDArray[np.float64]:
         """Uniform draws in [0, 1) of shape ``(B,)``, from a block of their own."""
-        if self._upos >= self._ubuf.shape[1]:
-            self._ubuf = np.stack([g.random(self._block) for g in self._gens])
-            self._upos = 0
-        out = self._ubuf[:, self._upos]
-        self._upos += 1
-        return out
+        return self._uniform.next()
 
     def uniform(self, low: float, high: float) -> NDArray[np.float64]:
         """One uniform draw per walker (for parameters drawn once at the start)."""
         return np.array([g.uniform(low, high) for g in self._gens])
+
+
+class _Blocks:
+    """Draws of one distribution, made ``block`` at a time per walker generator."""
+
+    def __init__(self, gens: list[np.random.Generator], block: int, draw) -> None:  # noqa: ANN001
+        self._gens, self._block, self._draw = gens, int(block), draw
+        self._buf = np.empty((len(gens), 0))
+        self._pos = 0
+
+    def next(self) -> NDArray[np.float64]:
+        if self._pos >= self._buf.shape[1]:
+            self._buf = np.stack([self._draw(g, self._block) for g in self._gens])
+            self._pos = 0
+        out = self._buf[:, self._pos]
+        self._pos += 1
+        return out
