@@ -150,3 +150,66 @@ def test_projection_ties_resolve_to_the_start_of_a_closed_path():
 def test_non_finite_start_heading_is_rejected(heading):
     with pytest.raises(PathError, match="heading"):
         Path.from_waypoints([[0, 0], [4, 1], [8, 0]], start_heading=heading)
+
+
+# ---------------------------------------------------------------- issue 10, defect 1
+def test_waypoints_that_aborted_the_clothoid_library_give_a_path():
+    """``ClothoidList.build_G1`` aborted the process (SIGABRT) on these waypoints: its
+    three-point biarc did not converge. Our headings solve the same equation robustly."""
+    import subprocess
+    import sys
+
+    pts = [[-7.0, -4.2], [-4.5, -9.5], [1.3, 2.4]]
+    path = Path.from_waypoints(pts)
+    assert path.length > 20 and np.all(np.isfinite(path.s_samples))
+    for k, (x, y) in enumerate(pts):  # the spline passes through every waypoint
+        assert float(path.project(x, y).distance) < 1e-6, k
+    # the library itself still aborts on them (the reason for our own headings)
+    code = f"import Clothoids; Clothoids.ClothoidList().build_G1({[p[0] for p in pts]}, {[p[1] for p in pts]})"
+    assert subprocess.run([sys.executable, "-c", code], capture_output=True).returncode != 0
+
+
+def test_spline_headings_equal_the_clothoid_librarys_where_it_succeeds():
+    """Peer oracle: on waypoint sets the library handles, our headings are its headings
+    (the same minimum-energy biarc guess of ``ClothoidList.build_G1``)."""
+    import Clothoids
+
+    from sharewalk.geometry.path import spline_headings
+
+    rng = np.random.default_rng(7)
+    checked = 0
+    for _ in range(40):
+        n = int(rng.integers(3, 9))
+        turns = np.cumsum(rng.uniform(-1.2, 1.2, n))  # turns below ~70 deg: the library converges
+        pts = np.cumsum(rng.uniform(0.5, 3.0, (n, 1)) * np.column_stack([np.cos(turns), np.sin(turns)]), axis=0)
+        spline = Clothoids.ClothoidList()
+        assert spline.build_G1(list(pts[:, 0]), list(pts[:, 1]))
+        ours = spline_headings(pts)
+        total = spline.length()
+        s_prev = 0.0
+        lib = [spline.theta(0.0)]
+        for k in range(1, n - 1):
+            s_prev = spline.closest_point_in_s_range_ISO(float(pts[k, 0]), float(pts[k, 1]), s_prev, total)[2]
+            lib.append(spline.theta(s_prev))
+        lib.append(spline.theta(total))
+        assert np.allclose(np.angle(np.exp(1j * (ours - np.array(lib)))), 0.0, atol=1e-9)
+        checked += 1
+    assert checked == 40
+
+
+def test_spline_building_is_near_linear_in_the_waypoints():
+    """Defect 6: 4 000 waypoints took 8 s (a closest-point search per waypoint over the
+    whole spline). Counted, not timed: the heading solve is vectorized over triples."""
+    from sharewalk.geometry import path as path_module
+
+    rng = np.random.default_rng(1)
+    turns = np.cumsum(rng.normal(0, 0.4, 2000))
+    pts = np.cumsum(np.column_stack([np.cos(turns), np.sin(turns)]), axis=0)
+    calls = []
+    original = path_module.three_point_headings
+    try:
+        path_module.three_point_headings = lambda *a: calls.append(len(a[0])) or original(*a)
+        p = Path.from_waypoints(pts)
+    finally:
+        path_module.three_point_headings = original
+    assert calls == [len(pts) - 2] and len(p.pieces) == len(pts) - 1

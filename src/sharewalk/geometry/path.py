@@ -252,7 +252,8 @@ class Path:
         """G1 clothoid spline through ``waypoints`` (N x 2, metres).
 
         The headings at the waypoints are those of the library's G1 spline
-        (``ClothoidList.build_G1``) unless ``headings`` [rad] are given; ``start_heading``
+        (``ClothoidList.build_G1``, computed here by :func:`spline_headings`) unless
+        ``headings`` [rad] are given; ``start_heading``
         [rad] imposes the heading at the first waypoint (the walker's current heading).
         """
         pts = _check_waypoints(waypoints)
@@ -263,7 +264,7 @@ class Path:
             if th.shape != (n,) or not np.all(np.isfinite(th)):
                 raise PathError(f"headings must be {n} finite angles")
         else:
-            th = _library_headings(pts)
+            th = spline_headings(pts)
         if start_heading is not None:
             th[0] = start_heading
         import Clothoids
@@ -463,24 +464,95 @@ def _check_heading(heading: float | None) -> None:
         raise PathError(f"the start heading must be a finite angle, got {heading!r}")
 
 
-def _library_headings(pts: FloatArray) -> FloatArray:
-    """Headings [rad] at the waypoints of the library's G1 clothoid spline."""
-    import Clothoids
+#: Halley iterations and tolerance of the three-point biarc (as in the ``Clothoids``
+#: library's ``Biarc::build_3P``, so that the headings are the library's when it succeeds).
+_BIARC_ITERATIONS = 10
+_BIARC_TOLERANCE = 1e-10
 
-    spline = Clothoids.ClothoidList()
-    ok = spline.build_G1([float(v) for v in pts[:, 0]], [float(v) for v in pts[:, 1]])
-    if not ok:
-        raise PathError("the clothoid library could not fit a G1 spline through the waypoints")
-    total = float(spline.length())
-    # Waypoint k lies on the spline; find its arc length in order (closest point in a
-    # range after the previous one, so that self-crossing splines stay unambiguous).
-    th = np.empty(len(pts))
-    th[0] = float(spline.theta(0.0))
-    th[-1] = float(spline.theta(total))
-    s_prev = 0.0
-    for k in range(1, len(pts) - 1):
-        res = spline.closest_point_in_s_range_ISO(float(pts[k, 0]), float(pts[k, 1]), s_prev, total)
-        s_k = float(res[2])
-        th[k] = float(spline.theta(s_k))
-        s_prev = s_k
+
+def _biarc_energy(a: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``g(a) = sin a + a cos a`` and its first two derivatives."""
+    s, c = np.sin(a), np.cos(a)
+    ac = a * c
+    return s + ac, 2.0 * c - a * s, -3.0 * s - ac
+
+
+def three_point_headings(p0: FloatArray, p1: FloatArray, p2: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Headings [rad] at ``p0``, ``p1``, ``p2`` (each (K, 2)) of the minimum-energy biarcs
+    through three points (X. Yang and G. Wang, "Planar point set fairing and fitting by
+    arc splines", CAD 33, 2001), the guess of the ``Clothoids`` library's G1 spline.
+
+    The two arcs ``p0 -> p1`` and ``p1 -> p2`` turn by ``2 a`` and ``2 b`` with ``a + b``
+    the angle between the chords and ``g(a) / |p1 - p0| = g(b) / |p2 - p1|``,
+    ``g(a) = sin a + a cos a``. The library solves this by at most ten Halley steps and
+    *aborts the process* when they do not converge (about one random waypoint triple in
+    six, mostly sharp turns); here the same steps are taken, and the triples where they do
+    not converge are solved by bisection on ``[0, a + b]``, where ``g(a)/L_a - g(b)/L_b``
+    changes sign, so a spline is always found.
+    """
+    da = p1 - p0
+    db = p2 - p1
+    la = np.hypot(da[:, 0], da[:, 1])
+    lb = np.hypot(db[:, 0], db[:, 1])
+    turn = np.arccos(np.clip((da[:, 0] * db[:, 0] + da[:, 1] * db[:, 1]) / (la * lb), -1.0, 1.0))
+    at = la / (la + lb) * turn
+    bt = lb / (la + lb) * turn
+    delta = np.zeros_like(turn)
+    found = np.zeros(turn.shape, dtype=bool)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        for _ in range(_BIARC_ITERATIONS):
+            ga, gb = _biarc_energy(at + delta), _biarc_energy(bt - delta)
+            f = ga[0] / la - gb[0] / lb
+            df = ga[1] / la + gb[1] / lb
+            ddf = ga[2] / la - gb[2] / lb
+            h = (df * f) / (df * df - 0.5 * f * ddf)
+            delta = np.where(found, delta, delta - h)
+            found |= (np.abs(h) < _BIARC_TOLERANCE) & (np.abs(f) < _BIARC_TOLERANCE)
+    a = at + delta
+    if not found.all():
+        a = np.where(found, a, _biarc_bisection(la, lb, turn))
+    b = turn - a
+    # +1 turning left, -1 turning right (a reversal, cross product 0, counts as left, as in the library)
+    sign = np.where(da[:, 0] * db[:, 1] - da[:, 1] * db[:, 0] < 0.0, -1.0, 1.0)
+    chord_a = np.arctan2(da[:, 1], da[:, 0])
+    chord_b = np.arctan2(db[:, 1], db[:, 0])
+    start = chord_a - sign * a
+    middle = chord_b - sign * b
+    end = chord_b + sign * b
+    return start, middle, end
+
+
+def _biarc_bisection(la: FloatArray, lb: FloatArray, turn: FloatArray) -> FloatArray:
+    """Root ``a`` in ``[0, turn]`` of ``g(a)/la - g(turn - a)/lb`` by bisection (60 halvings)."""
+    lo = np.zeros_like(turn)
+    hi = turn.copy()
+    f_lo = _biarc_energy(lo)[0] / la - _biarc_energy(turn - lo)[0] / lb
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        f_mid = _biarc_energy(mid)[0] / la - _biarc_energy(turn - mid)[0] / lb
+        same = np.sign(f_mid) == np.sign(f_lo)
+        lo = np.where(same, mid, lo)
+        f_lo = np.where(same, f_mid, f_lo)
+        hi = np.where(same, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+def spline_headings(pts: FloatArray) -> FloatArray:
+    """Headings [rad] at the waypoints (N x 2, N >= 2) of the G1 clothoid spline: the
+    minimum-energy biarc of each consecutive triple gives the heading at its middle point,
+    the first and last triples the end headings (the middle heading of the triple around
+    the first point when the path is closed), as ``ClothoidList.build_G1`` does, in linear
+    time and without a call that can abort the process."""
+    n = len(pts)
+    if n == 2:  # a straight segment
+        return np.full(2, math.atan2(pts[1, 1] - pts[0, 1], pts[1, 0] - pts[0, 0]))
+    start, middle, end = three_point_headings(pts[:-2], pts[1:-1], pts[2:])
+    th = np.empty(n)
+    th[1:-1] = middle
+    if math.hypot(*(pts[0] - pts[-1])) < 1e-10:  # closed: the heading across the first point
+        _, closing, _ = three_point_headings(pts[-2:-1], pts[:1], pts[1:2])
+        th[0] = th[-1] = closing[0]
+    else:
+        th[0] = start[0]
+        th[-1] = end[-1]
     return th
