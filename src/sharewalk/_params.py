@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import types
+import typing
+from collections.abc import Callable
 from typing import Any
 
 
@@ -91,6 +94,36 @@ def validate(obj: Any) -> None:
 
 def _fmt(bound: float) -> str:
     return f"{bound:g}"
+
+
+def is_numeric(hint: Any) -> bool:
+    """Whether a (resolved) field type is a number: ``int``, ``float``, or one of them or ``None``."""
+    args = typing.get_args(hint) if typing.get_origin(hint) in (typing.Union, types.UnionType) else (hint,)
+    return any(a in (int, float) for a in args) and all(a in (int, float, type(None)) for a in args)
+
+
+def param_range(meta: Any, scale: Callable[[float], float] | None = None) -> dict[str, Any]:
+    """The declared range of a numeric :func:`param` field, from its metadata.
+
+    Returns ``{"low", "low_inclusive", "high", "high_inclusive", "text"}``: ``low``/``high``
+    are ``None`` on an unbounded side (``-inf``/``inf`` in ``text``), ``*_inclusive`` say
+    whether the bound itself is allowed (``ge``/``le``) or not (``gt``/``lt``), and ``text``
+    is the interval in the usual notation, e.g. ``"(0, 1]"``. ``scale`` converts the bounds
+    (e.g. :func:`math.degrees` for the ``_deg`` keys of scenario files).
+    """
+    conv = scale or (lambda v: v)
+    low, low_inc, high, high_inc = None, False, None, False
+    if meta.get("ge") is not None:
+        low, low_inc = conv(meta["ge"]), True
+    if meta.get("gt") is not None and (low is None or conv(meta["gt"]) >= low):
+        low, low_inc = conv(meta["gt"]), False
+    if meta.get("le") is not None:
+        high, high_inc = conv(meta["le"]), True
+    if meta.get("lt") is not None and (high is None or conv(meta["lt"]) <= high):
+        high, high_inc = conv(meta["lt"]), False
+    text = ("[" if low_inc else "(") + ("-inf" if low is None else _fmt(low)) + ", " \
+        + ("inf" if high is None else _fmt(high)) + ("]" if high_inc else ")")
+    return {"low": low, "low_inclusive": low_inc, "high": high, "high_inclusive": high_inc, "text": text}
 
 
 def describe(cls: type) -> list[dict[str, Any]]:

@@ -206,6 +206,14 @@ def cmd_maps(args: argparse.Namespace) -> int:
 
 
 def cmd_params(args: argparse.Namespace) -> int:
+    """Every scenario key with its default, unit, accepted range, source and description.
+
+    The range is an interval in config units, ``(`` / ``)`` excluding the bound and ``[`` /
+    ``]`` including it (``-`` for a key that is not a number). With ``--json`` each key's
+    row carries ``"range": {"low", "low_inclusive", "high", "high_inclusive", "text"}``
+    (``null`` bounds: unbounded; ``null`` range: not a number), see
+    :func:`sharewalk.sim.scenario.describe_keys`.
+    """
     from .io.outputs import json_ready
     from .sim.scenario import describe_keys, parameter_groups
 
@@ -219,13 +227,15 @@ def cmd_params(args: argparse.Namespace) -> int:
         table.add_column("key", no_wrap=True)
         table.add_column("default", no_wrap=True)
         table.add_column("unit", no_wrap=True)
+        table.add_column("range", no_wrap=True)
         table.add_column("symbol / source")
         table.add_column("description")
         for r in rows:
             d = r["default"]
             source = " ".join(x for x in (r["symbol"], r["source"]) if x)
+            bounds = r["range"]["text"] if r.get("range") else "-"
             table.add_row(r["key"], f"{d:g}" if isinstance(d, float) else escape(str(d)), r["unit"],
-                          escape(source), escape(r["doc"]))
+                          escape(bounds), escape(source), escape(r["doc"]))
         out_console.print(table)
     return EXIT_OK
 

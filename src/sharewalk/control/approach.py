@@ -29,8 +29,8 @@ DEFAULT_APPROACH_GAIN = 0.5
 class TanhApproach:
     """``delta(l) = -(pi/2) tanh(k l)``, equation (4.10) (Fig 2.9 with k = 1/2)."""
 
-    k: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10)",
-                     doc="approach gain", gt=0.0)
+    k: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10); plausible range chosen",
+                     doc="approach gain", gt=0.0, le=100.0)
 
     def __post_init__(self) -> None:
         validate(self)

@@ -60,12 +60,13 @@ class GuidanceState(NamedTuple):
 
 
 def _frame_param() -> float:
-    return param(1.0, unit="1/m", symbol="kappa_x", source="(4.7), (5.3)", doc="frame velocity gain", gt=0.0)
+    return param(1.0, unit="1/m", symbol="kappa_x", source="(4.7), (5.3); plausible range chosen",
+                 doc="frame velocity gain", gt=0.0, le=100.0)
 
 
 def _approach_param() -> float:
-    return param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10)",
-                 doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0)
+    return param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10); plausible range chosen",
+                 doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0, le=100.0)
 
 
 def _compensation_param() -> float:
@@ -83,7 +84,8 @@ class BrakingParams:
     theta_q2: float = param(40.0 * DEG, unit="rad", symbol="theta_q2", source="(5.4); 40 deg in §5.3.2",
                             doc="upper hysteresis threshold: the robot brakes above it", gt=0.0, lt=math.pi)
     epsilon_q: float | None = param(None, unit="rad", symbol="epsilon_q", source="(5.2), §5.3.1",
-                                    doc="dead zone of g, in (theta_q1, theta_q2); default the midpoint")
+                                    doc="dead zone of g, in (theta_q1, theta_q2); default the midpoint", gt=0.0,
+                                    lt=math.pi)
     kappa_x: float = _frame_param()
     approach_gain: float = _approach_param()
     delay_compensation: float = _compensation_param()
@@ -124,7 +126,8 @@ class HapticParams:
     haptic_theta_q2: float = param(30.0 * DEG, unit="rad", symbol="theta_q2^h", source="(5.11); 30 deg in §5.5.1",
                                    doc="bracelets vibrate above it", gt=0.0, lt=math.pi)
     epsilon_q: float | None = param(None, unit="rad", symbol="epsilon_q", source="(5.2), §5.4",
-                                    doc="dead zone of g, in (theta_q1^h, theta_q2^h); default the midpoint")
+                                    doc="dead zone of g, in (theta_q1^h, theta_q2^h); default the midpoint", gt=0.0,
+                                    lt=math.pi)
     kappa_x: float = _frame_param()
     approach_gain: float = _approach_param()
     delay_compensation: float = _compensation_param()
@@ -158,7 +161,8 @@ class BrakingHapticParams:
     haptic_theta_q2: float = param(30.0 * DEG, unit="rad", symbol="theta_q2^h", source="(5.11); 30 deg in §5.5.1",
                                    doc="bracelets vibrate above it", gt=0.0, lt=math.pi)
     epsilon_q: float | None = param(None, unit="rad", symbol="epsilon_q", source="§5.4",
-                                    doc="dead zone of g, in (theta_q1, theta_q2^h); default the midpoint")
+                                    doc="dead zone of g, in (theta_q1, theta_q2^h); default the midpoint", gt=0.0,
+                                    lt=math.pi)
     kappa_x: float = _frame_param()
     approach_gain: float = _approach_param()
     delay_compensation: float = _compensation_param()

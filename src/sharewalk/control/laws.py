@@ -42,12 +42,12 @@ def initial_abscissa(path: Path, batch: int, observation: Observation | None) ->
 class AttitudeLawParams:
     """Parameters of the attitude law (6.2) with the frame velocity (4.7)."""
 
-    kappa: float = param(4.0, unit="1/m", symbol="kappa", source="(6.2); kappa = 4 in §6.6",
-                         doc="attitude error gain", gt=0.0)
-    kappa_x: float = param(1.0, unit="1/m", symbol="kappa_x", source="(4.7); kappa_x = 1 in §7.5, §8.5",
-                           doc="longitudinal gain of the frame velocity", gt=0.0)
-    approach_gain: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10)",
-                                 doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0)
+    kappa: float = param(4.0, unit="1/m", symbol="kappa", source="(6.2); kappa = 4 in §6.6; plausible range chosen",
+                         doc="attitude error gain", gt=0.0, le=100.0)
+    kappa_x: float = param(1.0, unit="1/m", symbol="kappa_x", source="(4.7); kappa_x = 1 in §7.5, §8.5; plausible "
+                           "range chosen", doc="longitudinal gain of the frame velocity", gt=0.0, le=100.0)
+    approach_gain: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10); plausible range chosen",
+                                 doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0, le=100.0)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -58,14 +58,14 @@ class SoetantoParams:
     """Gains of Theorem 1 (2.12) (Soetanto et al.). The thesis gives no values; these
     converge smoothly for a walker at 0.5-1.5 m/s (see tests/control/test_laws.py)."""
 
-    kappa1: float = param(1.0, unit="1/s", symbol="kappa_1", source="(2.12)",
-                          doc="frame velocity gain on l_x", gt=0.0)
-    kappa2: float = param(2.0, unit="1/s", symbol="kappa_2", source="(2.12)",
-                          doc="attitude error gain", gt=0.0)
-    kappa3: float = param(1.0, unit="1/m^2", symbol="kappa_3", source="(2.12), (2.13)",
-                          doc="lateral error gain (weights (2.13))", gt=0.0)
-    approach_gain: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10)",
-                                 doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0)
+    kappa1: float = param(1.0, unit="1/s", symbol="kappa_1", source="(2.12); plausible range chosen",
+                          doc="frame velocity gain on l_x", gt=0.0, le=100.0)
+    kappa2: float = param(2.0, unit="1/s", symbol="kappa_2", source="(2.12); plausible range chosen",
+                          doc="attitude error gain", gt=0.0, le=100.0)
+    kappa3: float = param(1.0, unit="1/m^2", symbol="kappa_3", source="(2.12), (2.13); plausible range chosen",
+                          doc="lateral error gain (weights (2.13))", gt=0.0, le=100.0)
+    approach_gain: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10); plausible range chosen",
+                                 doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0, le=100.0)
 
     def __post_init__(self) -> None:
         validate(self)

@@ -209,13 +209,15 @@ def stiffness_mode(q: FloatArray, V: FloatArray, v_in: float, v_out: float) -> F
 
 
 # ---------------------------------------------------------------- parameters
-def _gain(default: float, unit: str, symbol: str, source: str, doc: str) -> float:
-    return param(default, unit=unit, symbol=symbol, source=source, doc=doc, gt=0.0)
+def _gain(default: float, unit: str, symbol: str, source: str, doc: str, le: float = 100.0) -> float:
+    """A positive gain up to ``le`` (a plausible range chosen, far beyond the thesis' values)."""
+    return param(default, unit=unit, symbol=symbol, source=f"{source}; plausible range chosen", doc=doc, gt=0.0,
+                 le=le)
 
 
 def _approach_param() -> float:
-    return param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10)",
-                 doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0)
+    return param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10); plausible range chosen",
+                 doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0, le=100.0)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -224,24 +226,26 @@ class StiffnessParams:
 
     kappa_x: float = _gain(1.0, "1/m", "kappa_x", "(7.11); 1 in §7.5", "frame velocity gain")
     kappa_theta: float = _gain(2.0, "1/m", "kappa_theta", "(7.11); 2 in §7.5", "attitude error gain of phi_d")
-    kappa_phi: float = _gain(10.0, "1/s", "kappa_phi", "(7.10); 10 in §7.5", "steering error gain of u_v")
-    m_phi: float = param(2.0, unit="", symbol="m_phi", source="(7.13); 2 in §7.5",
-                         doc="safety factor of the guarded u_v law", gt=1.0)
+    kappa_phi: float = _gain(10.0, "1/s", "kappa_phi", "(7.10); 10 in §7.5", "steering error gain of u_v", le=200.0)
+    m_phi: float = param(2.0, unit="", symbol="m_phi", source="(7.13); 2 in §7.5; plausible range chosen",
+                         doc="safety factor of the guarded u_v law", gt=1.0, le=100.0)
     u_v_law: str = param("guarded", unit="", symbol="u_v", source="(7.10), (7.13), (7.14); (7.13) in §7.5",
                          doc="steering rate law: full (7.10), guarded (7.13) or simple (7.14)", choices=U_V_LAWS)
     kappa_p_max: float = _gain(2.5, "N m/rad", "kappa_p bar", "(7.16); 2.5 in §7.5", "maximum stiffness")
-    kappa_v_max: float = _gain(0.1, "N m s/rad", "kappa_v bar", "(7.16); 0.1 in §7.5", "maximum damping")
+    kappa_v_max: float = _gain(0.1, "N m s/rad", "kappa_v bar", "(7.16); 0.1 in §7.5", "maximum damping", le=10.0)
     stiffness_theta: float = param(70.0 * DEG, unit="rad", symbol="Theta", source="(7.16); 70 deg in §7.5",
                                    doc="attitude error at which the gains reach their maximum", gt=0.0,
                                    le=0.5 * math.pi)
     v_in: float = param(0.14, unit="", symbol="V_in", source="(7.19); 0.14 in §7.5",
-                        doc="the robot hands back (torque mode) when V <= V_in", gt=0.0)
+                        doc="the robot hands back (torque mode) when V <= V_in (V of (7.20) never exceeds "
+                            "pi^2/2 + 2 = 6.9)", gt=0.0, le=10.0)
     v_out: float = param(0.75, unit="", symbol="V_out", source="(7.19); Theta^2/2 = 0.75 in §7.5",
-                         doc="the robot takes over (velocity mode) when V >= V_out", gt=0.0)
+                         doc="the robot takes over (velocity mode) when V >= V_out (V of (7.20) never exceeds "
+                             "pi^2/2 + 2 = 6.9)", gt=0.0, le=10.0)
     current_limit: float = param(TORQUE_MODE_CURRENT_LIMIT, unit="A", symbol="", source="§7.6.2",
                                  doc="saturation of the torque-mode motor current the controller sets (the "
-                                     "drive never exceeds its own limit, [vehicle.motor] current_limit_a)",
-                                 gt=0.0)
+                                     "drive never exceeds its own limit, [vehicle.motor] current_limit_a; plausible range "
+                                     "chosen as for it)", gt=0.0, le=100.0)
     approach_gain: float = _approach_param()
 
     def __post_init__(self) -> None:
@@ -269,7 +273,7 @@ class SingularSteeringParams:
                                      doc="saturation of the steering reference (none: phi_1, 45 deg: phi_2)",
                                      gt=0.0, le=0.5 * math.pi)
     position_gain: float = _gain(10.0, "1/s", "", "chosen (§7.6.1 gives none)",
-                                 "gain of the steering angle loop in velocity mode")
+                                 "gain of the steering angle loop in velocity mode", le=200.0)
     approach_gain: float = _approach_param()
 
     def __post_init__(self) -> None:

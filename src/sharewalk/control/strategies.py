@@ -23,10 +23,10 @@ from .laws import FrameState, frame_signals, frame_terms, initial_abscissa
 class UserOnlyParams:
     """Parameters of the monitoring frame of strategy ``"none"`` (it never acts)."""
 
-    kappa_x: float = param(1.0, unit="1/m", symbol="kappa_x", source="(4.7)",
-                           doc="frame velocity gain", gt=0.0)
-    approach_gain: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10)",
-                                 doc="gain of delta(l) used for the logged e_theta", gt=0.0)
+    kappa_x: float = param(1.0, unit="1/m", symbol="kappa_x", source="(4.7); plausible range chosen",
+                           doc="frame velocity gain", gt=0.0, le=100.0)
+    approach_gain: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10); plausible range chosen",
+                                 doc="gain of delta(l) used for the logged e_theta", gt=0.0, le=100.0)
 
     def __post_init__(self) -> None:
         validate(self)

@@ -39,12 +39,14 @@ FloatArray = NDArray[np.float64]
 class OdometryParams:
     """Encoder uncertainty and initial pose uncertainty of the odometry."""
 
-    sigma_wheel: float = param(0.013, unit="m", symbol="", source="§8.5 (13 mm per wheel revolution)",
-                               doc="std of a wheel's rolled distance per revolution", ge=0.0)
-    sigma_position0: float = param(0.0, unit="m", symbol="", source="chosen",
-                                   doc="initial position std (0: the start pose is known)", ge=0.0)
+    sigma_wheel: float = param(0.013, unit="m", symbol="",
+                               source="§8.5 (13 mm per wheel revolution); plausible range chosen",
+                               doc="std of a wheel's rolled distance per revolution (at most 1 m)", ge=0.0, le=1.0)
+    sigma_position0: float = param(0.0, unit="m", symbol="", source="chosen (value and plausible range)",
+                                   doc="initial position std (0: the start pose is known; at most 100 m, a "
+                                       "building)", ge=0.0, le=100.0)
     sigma_heading0: float = param(0.0, unit="rad", symbol="", source="chosen",
-                                  doc="initial heading std", ge=0.0)
+                                  doc="initial heading std (at most half a turn)", ge=0.0, le=math.pi)
 
     def __post_init__(self) -> None:
         validate(self)

@@ -19,21 +19,23 @@ class WalkerGeometry:
     """Dimensions of the walker. The thesis gives no FriWalk dimensions; these are those
     of a typical rollator (slip 11 of the spec index: plausible, documented, one place)."""
 
-    axle_length: float = param(0.56, unit="m", symbol="b", source="(2.2)",
-                               doc="distance between the rear wheels", gt=0.0)
-    wheel_radius: float = param(0.1, unit="m", symbol="r", source="(2.2)",
-                                doc="rear wheel radius", gt=0.0)
-    front_distance: float = param(0.6, unit="m", symbol="d", source="(2.3)",
-                                  doc="rear axle to virtual front wheel", gt=0.0)
-    front_track: float = param(0.5, unit="m", symbol="w", source="(2.4)",
-                               doc="distance between the front wheels", gt=0.0)
+    axle_length: float = param(0.56, unit="m", symbol="b", source="(2.2); plausible range chosen",
+                               doc="distance between the rear wheels (above 5 cm: a vanishing axle makes the odometry "
+                                   "covariance overflow)", gt=0.05, le=3.0)
+    wheel_radius: float = param(0.1, unit="m", symbol="r", source="(2.2); plausible range chosen",
+                                doc="rear wheel radius (above 1 cm: a vanishing wheel makes the odometry overflow)",
+                                gt=0.01, le=1.0)
+    front_distance: float = param(0.6, unit="m", symbol="d", source="(2.3); plausible range chosen",
+                                  doc="rear axle to virtual front wheel", gt=0.0, le=3.0)
+    front_track: float = param(0.5, unit="m", symbol="w", source="(2.4); plausible range chosen",
+                               doc="distance between the front wheels", gt=0.0, le=3.0)
     max_steering: float = param(math.radians(60.0), unit="rad", symbol="phi_max", source="chosen",
                                 doc="steering angle limit of the virtual front wheel", gt=0.0,
                                 lt=math.pi / 2)
-    footprint_radius: float = param(0.4, unit="m", symbol="", source="chosen",
-                                    doc="radius of the disc that covers walker and user", gt=0.0)
-    footprint_offset: float = param(0.2, unit="m", symbol="", source="chosen",
-                                    doc="footprint centre ahead of the rear axle", ge=0.0)
+    footprint_radius: float = param(0.4, unit="m", symbol="", source="chosen (value and plausible range)",
+                                    doc="radius of the disc that covers walker and user", gt=0.0, le=3.0)
+    footprint_offset: float = param(0.2, unit="m", symbol="", source="chosen (value and plausible range)",
+                                    doc="footprint centre ahead of the rear axle", ge=0.0, le=3.0)
 
     def __post_init__(self) -> None:
         validate(self)

@@ -142,51 +142,61 @@ class MotorParams:
     """
 
     R_s: float = param(0.471, unit="ohm", symbol="R_s", source=f"(7.2); {_DATASHEET_MOTOR}",
-                       doc="phase resistance, half the 0.942 ohm terminal resistance", gt=0.0)
+                       doc="phase resistance, half the 0.942 ohm terminal resistance (range: small PMSM drives, "
+                           "10 mOhm to 20 ohm, with margin; plausible range chosen)", ge=1e-3, le=100.0)
     L_d: float = param(0.1815e-3, unit="H", symbol="L_d", source=f"(7.2); {_DATASHEET_MOTOR}",
-                       doc="direct-axis inductance, half the 0.363 mH terminal inductance", gt=0.0)
+                       doc="direct-axis inductance, half the 0.363 mH terminal inductance (range: small PMSM drives, "
+                           "10 uH to 100 mH, with margin; plausible range chosen)", ge=1e-6, le=1.0)
     L_q: float = param(0.1815e-3, unit="H", symbol="L_q", source=f"(7.2); {_DATASHEET_MOTOR}",
-                       doc="quadrature-axis inductance (= L_d: surface magnets)", gt=0.0)
+                       doc="quadrature-axis inductance (= L_d: surface magnets; plausible range chosen as for L_d)",
+                       ge=1e-6, le=1.0)
     n_p: int = param(8, unit="", symbol="n_p", source=f"(7.2); {_DATASHEET_MOTOR}",
-                     doc="permanent-magnet pole pairs", ge=1)
+                     doc="permanent-magnet pole pairs (plausible range chosen)", ge=1, le=50)
     K_e: float = param(0.036 / 12.0, unit="V s/rad", symbol="K_e", source=f"(7.2), (7.7); {_DATASHEET_MOTOR}",
                        doc="back-EMF constant (flux linkage) with motor torque 3/2 n_p K_e i_q: "
-                           "k_t / (1.5 n_p) for k_t = 36.0 mNm/A", gt=0.0)
+                           "k_t / (1.5 n_p) for k_t = 36.0 mNm/A (plausible range chosen)", gt=0.0, le=1.0)
     J_m: float = param(135e-7, unit="kg m^2", symbol="J_m", source=f"(7.2); {_DATASHEET_MOTOR}",
-                       doc="rotor inertia, 135 g cm^2 (the gearhead's own inertia is neglected)", gt=0.0)
+                       doc="rotor inertia, 135 g cm^2 (the gearhead's own inertia is neglected; plausible range "
+                           "chosen, up to 100 000 g cm^2)", gt=0.0, le=0.01)
     n_g: float = param(26.0, unit="", symbol="n_g", source=f"(7.2); {_DATASHEET_GEAR}",
-                       doc="gear ratio (motor turns per wheel turn)", gt=0.0)
+                       doc="gear ratio (motor turns per wheel turn; plausible range chosen, up to 5000:1)", gt=0.0,
+                       le=5000.0)
     J_w: float = param(0.005, unit="kg m^2", symbol="J_w", source="(7.2); chosen",
                        doc="inertia of the steering wheel and its fork about the steering axis "
-                           "(a 0.5 kg, 0.1 m radius caster wheel and its fork)", ge=0.0)
+                           "(a 0.5 kg, 0.1 m radius caster wheel and its fork; plausible range chosen)", ge=0.0, le=1.0)
     V_max: float = param(24.0 / math.sqrt(3.0), unit="V", symbol="V_max", source="§7.2.1; chosen",
                          doc="amplitude limit of the dq voltage (nu_d, nu_q): the 24 V supply under "
-                             "space-vector modulation, 24 / sqrt(3)", gt=0.0)
+                             "space-vector modulation, 24 / sqrt(3) (plausible range chosen)", gt=0.0, le=1000.0)
     current_bandwidth: float = param(1500.0, unit="Hz", symbol="f_c", source="§7.2.1; chosen",
                                      doc="closed-loop bandwidth of the d and q PI current loops "
-                                         "(pole placement; see current_gains)", gt=0.0)
+                                         "(pole placement; see current_gains; plausible range chosen)", gt=0.0,
+                                     le=20000.0)
     speed_bandwidth: float = param(12.0, unit="Hz", symbol="f_v", source="Fig. 7.3; chosen",
                                    doc="natural frequency of the PI speed loop (pole placement on J_eq; "
-                                       "see speed_gains)", gt=0.0)
+                                       "see speed_gains; plausible range chosen)", gt=0.0, le=1000.0)
     speed_damping: float = param(1.0, unit="", symbol="zeta_v", source="Fig. 7.3; chosen",
-                                 doc="damping ratio of the PI speed loop", gt=0.0)
+                                 doc="damping ratio of the PI speed loop (plausible range chosen)", gt=0.0, le=10.0)
     current_limit: float = param(TORQUE_MODE_CURRENT_LIMIT, unit="A", symbol="i_max", source="§7.6.2",
                                  doc="the drive's torque-mode limit of |i_q,d| ('a safe saturation of 2A'); "
-                                     "a controller may set a lower one", gt=0.0)
+                                     "a controller may set a lower one (plausible range chosen)", gt=0.0, le=100.0)
     velocity_current_limit: float = param(10.0, unit="A", symbol="i_max,v", source=f"§7.6.2; {_DATASHEET_MOTOR}",
                                           doc="velocity-mode limit of |i_q,d| (what the driver allows): "
                                               "about 4x the 2.52 A nominal current, within the 15 A peak "
-                                              "of a maxon ESCON 50/5 servo controller", gt=0.0)
+                                              "of a maxon ESCON 50/5 servo controller (plausible range chosen)", gt=0.0,
+                                          le=100.0)
     coulomb_friction: float = param(0.2, unit="N m", symbol="T_c", source="chosen",
-                                    doc="Coulomb steering torque between each wheel and the floor", ge=0.0)
+                                    doc="Coulomb steering torque between each wheel and the floor (plausible range "
+                                        "chosen)", ge=0.0, le=50.0)
     viscous_friction: float = param(0.1, unit="N m s/rad", symbol="b", source="chosen",
-                                    doc="viscous steering friction of each wheel", ge=0.0)
+                                    doc="viscous steering friction of each wheel (plausible range chosen)", ge=0.0,
+                                    le=50.0)
     friction_velocity: float = param(0.02, unit="rad/s", symbol="v_s", source="chosen",
-                                     doc="smoothing velocity of the Coulomb friction, T_c tanh(v_w / v_s)",
-                                     gt=0.0)
+                                     doc="smoothing velocity of the Coulomb friction, T_c tanh(v_w / v_s) (plausible "
+                                         "range chosen)", gt=0.0, le=10.0)
     substeps: int = param(28, unit="", symbol="", source="chosen",
                           doc="drive samples per control period (28 at dt = 7 ms: 250 us; see the module "
-                              "docstring, Numerics)", ge=1)
+                              "docstring, Numerics); at most 1000 (7 us at 7 ms, finer than any real drive, and the "
+                              "run time grows with it: range chosen)", ge=1, le=1000)
 
     def __post_init__(self) -> None:
         validate(self)

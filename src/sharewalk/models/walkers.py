@@ -272,13 +272,14 @@ class FrontSteeringHardware:
 
     motor: MotorParams = dataclasses.field(default_factory=MotorParams)
     hand_stiffness: float = param(10.0, unit="N m/rad", symbol="K_h", source="chosen: the -10 (phi - phi_d) of "
-                                  "the cooperative user of §7.5", doc="how firmly a person holds the steering "
-                                  "towards the angle they want", ge=0.0)
-    hand_damping: float = param(0.5, unit="N m s/rad", symbol="B_h", source="chosen",
-                                doc="damping of the person's hands on the steering", ge=0.0)
+                                  "the cooperative user of §7.5; plausible range chosen", doc="how firmly a person holds "
+                                  "the steering towards the angle they want", ge=0.0, le=500.0)
+    hand_damping: float = param(0.5, unit="N m s/rad", symbol="B_h", source="chosen (value and plausible range)",
+                                doc="damping of the person's hands on the steering", ge=0.0, le=50.0)
     position_gain: float = param(10.0, unit="1/s", symbol="", source="chosen (§7.6.1: the motors track a "
                                  "given steering angle)", doc="steering-angle loop of strategies that ask for an "
-                                 "angle or a curvature: rate = gain (phi_ref - phi), velocity tracking", gt=0.0)
+                                 "angle or a curvature: rate = gain (phi_ref - phi), velocity tracking (plausible "
+                                 "range chosen)", gt=0.0, le=200.0)
 
     def __post_init__(self) -> None:
         validate(self)

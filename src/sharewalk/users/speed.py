@@ -41,9 +41,12 @@ class OscillatingSpeed:
     §5.3.2 (Fig 5.6: mean 1 m/s, amplitude 0.5 m/s, 0.3 Hz)."""
 
     mean: float = param(1.0, unit="m/s", symbol="", source="§5.3.2", doc="mean speed", gt=0.0, le=3.0)
-    amplitude: float = param(0.5, unit="m/s", symbol="", source="§5.3.2", doc="oscillation amplitude", ge=0.0)
-    frequency: float = param(0.3, unit="Hz", symbol="", source="§5.3.2", doc="oscillation frequency", gt=0.0)
-    phase: float = param(0.0, unit="rad", symbol="", source="chosen", doc="phase at t = 0")
+    amplitude: float = param(0.5, unit="m/s", symbol="", source="§5.3.2", doc="oscillation amplitude (at most the "
+                             "mean, itself at most 3 m/s)", ge=0.0, le=3.0)
+    frequency: float = param(0.3, unit="Hz", symbol="", source="§5.3.2; plausible range chosen",
+                             doc="oscillation frequency", gt=0.0, le=10.0)
+    phase: float = param(0.0, unit="rad", symbol="", source="chosen", doc="phase at t = 0 (one turn either way)",
+                         ge=-2.0 * math.pi, le=2.0 * math.pi)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -79,7 +82,8 @@ class StopAndGo:
                                                    source="§7.6.1 (5 s stop)",
                                                    doc="(position, duration) pairs")
     acceleration: float | None = param(None, unit="m/s^2", symbol="", source="chosen",
-                                       doc="speed gained per second after a stop (none: at once)", gt=0.0)
+                                       doc="speed gained per second after a stop (none: at once; plausible range "
+                                           "chosen)", gt=0.0, le=10.0)
 
     def __post_init__(self) -> None:
         validate(self)

@@ -69,8 +69,8 @@ class SteerTorqueConstant(_TorqueUser):
 class SteerTorqueStraighten(_TorqueUser):
     """``"steer_torque_straighten"``: the "go straight" user of §7.5, ``-gain phi``."""
 
-    gain_nm_per_rad: float = param(10.0, unit="N m/rad", symbol="", source="§7.5 (-10 phi)",
-                                   doc="stiffness with which the user straightens the wheel", ge=0.0)
+    gain_nm_per_rad: float = param(10.0, unit="N m/rad", symbol="", source="§7.5 (-10 phi); plausible range chosen",
+                                   doc="stiffness with which the user straightens the wheel", ge=0.0, le=500.0)
 
     def step(self, state: None, obs: Observation, dt: float, noise: NormalStream,
              cues: Mapping[str, Any] | None = None) -> tuple[None, FloatArray]:
@@ -86,17 +86,19 @@ class SteerTorqueCooperative(_TorqueUser):
     adds an Ornstein-Uhlenbeck random torque (an imperfect grip); both 0: the ideal user
     of §7.5, who needs no help at all."""
 
-    gain_nm_per_rad: float = param(10.0, unit="N m/rad", symbol="", source="§7.5 (-10 (phi - phi_d))",
-                                   doc="stiffness with which the user steers towards phi_d", ge=0.0)
+    gain_nm_per_rad: float = param(10.0, unit="N m/rad", symbol="", source="§7.5 (-10 (phi - phi_d)); plausible "
+                                   "range chosen", doc="stiffness with which the user steers towards phi_d", ge=0.0,
+                                   le=500.0)
     front_distance: float = param(WalkerGeometry().front_distance, unit="m", symbol="d",
-                                  source="(7.1); the walker's default",
-                                  doc="front distance the user's phi_d assumes", gt=0.0)
+                                  source="(7.1); the walker's default; plausible range chosen as for [vehicle] "
+                                         "front_distance_m",
+                                  doc="front distance the user's phi_d assumes", gt=0.0, le=3.0)
 
-    reaction_s: float = param(0.0, unit="", symbol="", source="chosen",
-                              doc="time constant [s] with which the user follows phi_d (0: at once)", ge=0.0)
-    torque_noise_nm: float = param(0.0, unit="N m", symbol="", source="chosen",
+    reaction_s: float = param(0.0, unit="", symbol="", source="chosen (value and plausible range)",
+                              doc="time constant [s] with which the user follows phi_d (0: at once)", ge=0.0, le=10.0)
+    torque_noise_nm: float = param(0.0, unit="N m", symbol="", source="chosen (value and plausible range)",
                                    doc="stationary std of a low-pass filtered random torque (an imperfect "
-                                       "grip; correlation time 1 s) added to the user's torque", ge=0.0)
+                                       "grip; correlation time 1 s) added to the user's torque", ge=0.0, le=20.0)
 
     #: Correlation time of the random torque [s].
     NOISE_TAU = 1.0

@@ -50,12 +50,12 @@ class DriftSteering:
     braking guidance with 5/40 degree thresholds has to correct every few seconds.
     """
 
-    sigma: float = param(0.25, unit="rad/s", symbol="sigma_omega", source="chosen (§5.3.2)",
-                         doc="stationary std of the angular velocity", ge=0.0)
-    tau: float = param(0.5, unit="s", symbol="tau", source="chosen (§5.3.2)",
-                       doc="correlation time of the low-pass filter", gt=0.0)
-    bias: float = param(0.0, unit="rad/s", symbol="", source="chosen",
-                        doc="mean angular velocity (a user who keeps veering)")
+    sigma: float = param(0.25, unit="rad/s", symbol="sigma_omega", source="chosen (§5.3.2); plausible range chosen",
+                         doc="stationary std of the angular velocity", ge=0.0, le=5.0)
+    tau: float = param(0.5, unit="s", symbol="tau", source="chosen (§5.3.2); plausible range chosen",
+                       doc="correlation time of the low-pass filter", gt=0.0, le=60.0)
+    bias: float = param(0.0, unit="rad/s", symbol="", source="chosen (value and plausible range)",
+                        doc="mean angular velocity (a user who keeps veering)", ge=-5.0, le=5.0)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -75,10 +75,12 @@ class FollowSteering:
     """``"follow"``: the user steers as the attitude law (6.2) would, with their own gains
     (a person corrects more gently than the robot: ``kappa = 1`` by default)."""
 
-    kappa: float = param(1.0, unit="1/m", symbol="kappa", source="(6.2)", doc="user's attitude gain", gt=0.0)
-    kappa_x: float = param(1.0, unit="1/m", symbol="kappa_x", source="(4.7)", doc="frame gain", gt=0.0)
-    approach_gain: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10)",
-                                 doc="user's approach gain", gt=0.0)
+    kappa: float = param(1.0, unit="1/m", symbol="kappa", source="(6.2); plausible range chosen",
+                         doc="user's attitude gain", gt=0.0, le=100.0)
+    kappa_x: float = param(1.0, unit="1/m", symbol="kappa_x", source="(4.7); plausible range chosen",
+                           doc="frame gain", gt=0.0, le=100.0)
+    approach_gain: float = param(DEFAULT_APPROACH_GAIN, unit="1/m", symbol="k", source="(4.10); plausible range chosen",
+                                 doc="user's approach gain", gt=0.0, le=100.0)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -106,8 +108,8 @@ class PersistentSteering:
     velocity through a first-order lag of time constant ``tau`` (a person's reaction;
     it also keeps encoder noise from building up a random walk in the user's turning)."""
 
-    tau: float = param(0.2, unit="s", symbol="", source="chosen (§6.6)",
-                       doc="time the user takes to adopt the walker's turning rate", gt=0.0)
+    tau: float = param(0.2, unit="s", symbol="", source="chosen (§6.6); plausible range chosen",
+                       doc="time the user takes to adopt the walker's turning rate", gt=0.0, le=60.0)
 
     def __post_init__(self) -> None:
         validate(self)
