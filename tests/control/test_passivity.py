@@ -12,7 +12,7 @@ from sharewalk._params import ParameterError
 from sharewalk.control import Observation, PassivityParams, SimulatedPassivity
 from sharewalk.control.passivity import forward_velocity, projection_selected, user_window
 from sharewalk.geometry import Path
-from sharewalk.models import DiffDriveHardware, DiffDriveWalker, WalkerGeometry
+from sharewalk.models import DiffDriveHardware, DiffDriveWalker, UserIntent, WalkerGeometry
 from sharewalk.sim import SimSettings, simulate_walkers
 from sharewalk.users import ConstantSpeed, DriftSteering, SimulatedUser, StopAndGo
 
@@ -288,3 +288,164 @@ def test_a_stopped_walker_is_released():
     assert r.per_walker[0]["duration_s"] < r.per_walker[1]["duration_s"] < 15.0
     inactive = r.log["active"][:, 0] < 0.5
     assert inactive.any() and np.all(r.log["v"][inactive, 0] == 0.0)
+
+
+# --- Issue 10, defect 8: a standing user is never taken over ---------------------------------------------
+
+
+class StopTurnRestart:
+    """A scripted user on the x axis: walks straight at ``pace`` along the path (heading 0,
+    so ``e_theta = 0``, ``q = 0``), stops at ``stop`` (one time per walker), turns on the
+    spot (``v = 0``, ``omega = turn``: one rear wheel rolls backwards) for ``turn_time``,
+    stands still for ``wait``, then walks straight again at the new heading."""
+
+    def __init__(self, stop, pace=0.8, turn=2.0, turn_time=0.4, wait=3.0):
+        self.stop = np.asarray(stop, dtype=float)
+        self.pace, self.turn, self.turn_time = pace, turn, turn_time
+        self.restart = self.stop + turn_time + wait
+
+    def init(self, batch, seed=0, observation=None, walker_offset=0):
+        return None
+
+    def step(self, state, obs, dt, cues=None):
+        standing = (obs.t >= self.stop) & (obs.t < self.restart)
+        turning = (obs.t >= self.stop) & (obs.t < self.stop + self.turn_time)
+        return None, UserIntent(np.where(standing, 0.0, self.pace), np.where(turning, self.turn, 0.0))
+
+
+#: Stop times spread over more than one user window (T_U = 2 / (2 * 0.8) = 1.25 s by (6.12)),
+#: so that some users stop just before a user window closes, while the pace filter still
+#: remembers their walking pace.
+STOPS = 3.0 + 0.05 * np.arange(27)
+
+
+def _run_stop_turn_restart(params, duration=15.0):
+    path = Path.line((0.0, 0.0), (40.0, 0.0))
+    walker = DiffDriveWalker(WalkerGeometry())
+    ctrl = SimulatedPassivity(path, params, axle_length=walker.geometry.axle_length,
+                              wheel_radius=walker.geometry.wheel_radius)
+    user = StopTurnRestart(STOPS)
+    pose = np.zeros((len(STOPS), 3))
+    return user, simulate_walkers(path, walker, user, ctrl, pose,
+                                  SimSettings(duration=duration, stop_at_path_end=False))
+
+
+@pytest.fixture(scope="module")
+def stop_turn_restart():
+    return _run_stop_turn_restart(PassivityParams())
+
+
+def _openings(w):
+    robot = w["authority"] > 0.5
+    return np.flatnonzero(robot & ~np.r_[False, robot[:-1]])
+
+
+def test_no_robot_window_opens_while_the_user_stands(stop_turn_restart):
+    """§6.2 and §6.5: the robot in control mode imposes v* computed from the pace v_user
+    the user imposes; a user who has stopped imposes none, and §6.4 wants a walker
+    "completely still ... whenever they stop walking". Users stop (true speed 0), turn on
+    the spot so that |e_theta| passes theta_q2 (q = 1), and wait through several user
+    windows: no robot window may open while they stand, even for those who stopped a
+    fraction of a second before a user window closed."""
+    user, r = stop_turn_restart
+    for i in range(r.batch):
+        w = r.walker(i)
+        standing = (w["t"] >= user.stop[i]) & (w["t"] < user.restart[i])
+        assert np.any(w["ctrl.q"][standing] > 0.5), "the test needs q = 1 while the user stands"
+        assert not np.any(w["authority"][standing] > 0.5), f"user {i} (stop at {user.stop[i]:.2f} s) was taken over"
+        for k in _openings(w):
+            assert w["v_user"][k] > 0.05
+
+
+def test_no_robot_window_opens_with_a_stale_pace(stop_turn_restart):
+    """(6.5)/(6.6): the robot drives at the v_user estimated in the user window that just
+    closed, so the estimate must be that of a user walking now, not the pace the filter
+    remembers from before a stop: at every hand-over the user has been walking (true
+    speed >= min_pace) over the last pace_freshness seconds, and v_hat is not above the
+    user's pace."""
+    user, r = stop_turn_restart
+    p = PassivityParams()
+    n = int(round(p.pace_freshness / 0.007))
+    for i in range(r.batch):
+        w = r.walker(i)
+        for k in _openings(w):
+            assert np.all(w["v_user"][max(k - n, 0):k] >= p.min_pace)
+            assert w["ctrl.v_hat"][k] <= user.pace + 0.02
+
+
+def test_turning_on_the_spot_drives_no_wheel_backwards(stop_turn_restart):
+    """§6.2 (the robot never pulls the user: v* <= v_user) and §6.4 (a still walker never
+    rotates; the walker turns only while moving forward, like a car): the robot never takes
+    over while the user turns on the spot (v = 0, omega != 0, the inner rear wheel rolls
+    backwards), and during every robot window no wheel is commanded backwards nor rolls
+    backwards under the motors."""
+    user, r = stop_turn_restart
+    for i in range(r.batch):
+        w = r.walker(i)
+        turning = (w["t"] >= user.stop[i]) & (w["t"] < user.stop[i] + user.turn_time)
+        assert np.min(np.minimum(w["wheel_right"][turning], w["wheel_left"][turning])) < -1.0  # backwards [rad/s]
+        assert not np.any(w["authority"][turning] > 0.5)
+        robot = w["authority"] > 0.5
+        assert np.all(np.minimum(w["ref_right"], w["ref_left"])[robot] >= 0.0)
+        assert np.all(np.minimum(w["wheel_right"], w["wheel_left"])[robot] >= -1e-9)
+    # the same seen by the step metrics
+    assert r.metrics["robot_windows_user_still"] == 0
+    assert r.metrics["min_robot_wheel_speed_mps"] >= -1e-9
+
+
+def test_a_robot_window_opens_again_once_a_fresh_pace_is_measured(stop_turn_restart):
+    """§6.5.2, (6.5) and (6.12): after the restart the users walk 46 degrees off the path
+    (q = 1); once a user window has measured their new pace the robot takes over again,
+    at most T_U^max (the window of a still walker) plus pace_freshness later, at a pace
+    between min_pace and the user's."""
+    user, r = stop_turn_restart
+    p = PassivityParams()
+    for i in range(r.batch):
+        w = r.walker(i)
+        after = [k for k in _openings(w) if w["t"][k] >= user.restart[i]]
+        assert after, f"user {i} was never helped after walking again"
+        k = after[0]
+        assert w["t"][k] <= user.restart[i] + p.user_window_max + p.pace_freshness + 0.1
+        assert p.min_pace <= w["ctrl.v_hat"][k] <= user.pace + 0.02
+
+
+def test_without_time_windows_a_standing_user_is_not_taken_over():
+    """(6.3) alone (§6.6, Controller 2): the robot takes over when q jumps to 1, at the
+    pace measured while the user was last in control; a user who stops and turns on the
+    spot past theta_q2 must not be taken over at the pace remembered from before the stop,
+    and is helped again once walking."""
+    p = PassivityParams(time_windows=False)
+    user, r = _run_stop_turn_restart(p, duration=10.0)
+    for i in range(r.batch):
+        w = r.walker(i)
+        standing = (w["t"] >= user.stop[i]) & (w["t"] < user.restart[i])
+        assert np.any(w["ctrl.q"][standing] > 0.5)
+        assert not np.any(w["authority"][standing] > 0.5)
+        robot = w["authority"] > 0.5
+        assert np.all(np.minimum(w["wheel_right"], w["wheel_left"])[robot] >= -1e-9)
+        assert np.any(robot & (w["t"] >= user.restart[i]))
+
+
+def test_metrics_count_windows_opened_on_a_standing_user_and_backward_wheels():
+    """The step metrics behind the checks above, on synthetic steps: a window that opens
+    while the user's true speed is 0 is counted, and the slowest true wheel rim speed
+    under the motors is reported (negative: a wheel rolled backwards)."""
+    from types import SimpleNamespace
+
+    from sharewalk.metrics.passivity import PassivityMetrics
+
+    acc = PassivityMetrics(1, DiffDriveWalker(), None)
+    # (robot, v_user, wheel_right, wheel_left) [-, m/s, rad/s, rad/s]
+    seq = [(0, 0.8, 8.0, 8.0), (1, 0.8, 8.0, 7.0), (0, 0.0, 2.0, -2.0), (1, 0.0, 1.0, -1.5), (1, 0.0, 1.0, 0.0)]
+    for robot, v_user, w_r, w_l in seq:
+        applied = SimpleNamespace(authority=np.array([float(robot)]),
+                                  actuators={"motor_right": np.array([5.0]), "motor_left": np.array([0.0])},
+                                  signals={"v_hat": np.array([0.8]), "estimated": np.array([1.0])})
+        motion = SimpleNamespace(v=np.array([0.05 * (w_r + w_l)]),
+                                 extras={"wheel_right": np.array([w_r]), "wheel_left": np.array([w_l])})
+        acc.update(np.ones(1, dtype=bool), None, applied, motion, SimpleNamespace(v=np.array([v_user])), None)
+    m = acc.walker_metrics(0, len(seq), 0.007)
+    assert m["robot_windows"] == 2 and m["robot_windows_user_still"] == 1
+    assert m["min_robot_wheel_speed_mps"] == pytest.approx(-0.15)
+    agg = PassivityMetrics.aggregate([m, {**m, "robot_windows_user_still": 2, "min_robot_wheel_speed_mps": None}])
+    assert agg["robot_windows_user_still"] == 3 and agg["min_robot_wheel_speed_mps"] == pytest.approx(-0.15)

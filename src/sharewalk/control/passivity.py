@@ -3,8 +3,9 @@
 The walker alternates two modes (Fig 6.1):
 
 * **user in control** (motors off): the walker is passive and the robot estimates the
-  user's pace ``v_user`` (and ``omega_user``) from its encoders, as the mean of the
-  measured velocities over the current user window;
+  user's pace ``v_user`` (and ``omega_user``) from its encoders, as an exponential
+  moving average (time constant ``speed_filter``) of the measured velocities over the
+  current user window;
 * **robot in control** (motors on): the rear wheels impose ``(v*, omega*)`` with
   ``omega*`` of the attitude law (6.2) and ``v*`` chosen by (6.1)/(6.6) so that the user
   is never pulled.
@@ -36,13 +37,22 @@ wheel, the braked walker's tightest turn (5.1)), so that no wheel is ever driven
 backwards under the user's hand; far from the path (6.2) may ask for more (a turn on
 the spot at low speed), and there the decrease of ``e_theta`` is slower than Theorem 5's.
 
-Two more safety rules: the robot never takes over at an estimated pace below
+Further safety rules: the robot never takes over at an estimated pace below
 ``min_pace`` (a standing or starting user: there is no pace to simulate, and a robot
 window at ``v_hat ~ 0`` would hold the walker still), and the pace is only measured on
 steps the walker's drives report as unpowered (``Observation.actuated``; without that
 feedback, the controller's own last command), so an actuation delay does not mix
-robot-driven samples into it. A user who stops inside a robot window cannot be seen by
-the encoders and is driven on for up to ``T_R`` (metric ``robot_distance_user_still_m``).
+robot-driven samples into it. The estimate must also be fresh and of a user who walks
+*now*: a robot window opens only from a user window that measured the user (at least
+one unpowered sample) and when every unpowered sample of the last ``pace_freshness``
+seconds had a measured forward speed of at least ``min_pace``. The filtered pace alone
+is not enough: after a stop it remembers the walking pace for ``speed_filter
+ln(v / min_pace)`` (0.4 s at 0.8 m/s), and a window opening then would drive a standing
+user at that pace; a user turning on the spot (``v = 0``, one rear wheel rolling
+backwards) would have that wheel held backwards by the motors' lag after the hand-over.
+For a user who keeps walking above ``min_pace`` nothing changes. A user who stops
+inside a robot window cannot be seen by the encoders and is driven on for up to ``T_R``
+(metric ``robot_distance_user_still_m``).
 
 Discrete-time semantics (one control step ``dt``): each step adds ``dt`` to the timer of
 the mode it is spent in, and a window ends when one more step would take it past its
@@ -83,39 +93,51 @@ class PassivityParams:
 
     alpha: float = param(0.37, unit="", symbol="alpha", source="(6.1); Table 6.2",
                          doc="braking actuation: v* = alpha v_user", ge=0.0, le=1.0)
-    omega_threshold: float = param(0.08, unit="rad/s", symbol="Omega", source="(6.1); Table 6.2",
-                                   doc="velocity projection when |omega - omega*| <= Omega", gt=0.0)
+    omega_threshold: float = param(0.08, unit="rad/s", symbol="Omega", source="(6.1); Table 6.2; plausible range chosen",
+                                   doc="velocity projection when |omega - omega*| <= Omega", gt=0.0, le=5.0)
     theta_q1: float = param(8.0 * DEG, unit="rad", symbol="theta_q1", source="(6.3); Table 6.2",
                             doc="lower hysteresis threshold: the robot hands back below it", gt=0.0, lt=math.pi)
     theta_q2: float = param(15.0 * DEG, unit="rad", symbol="theta_q2", source="(6.3); Table 6.2",
                             doc="upper hysteresis threshold: the robot may take over above it", gt=0.0,
                             lt=math.pi)
-    robot_window: float = param(2.0, unit="s", symbol="T_R", source="(6.7)-(6.8); Table 6.2",
-                                doc="longest robot-in-control window", gt=0.0)
-    user_window_max: float = param(4.0, unit="s", symbol="T_U^max", source="(6.12); Table 6.2",
-                                   doc="longest user-in-control window (the fixed T_U when not adaptive)", gt=0.0)
+    robot_window: float = param(2.0, unit="s", symbol="T_R", source="(6.7)-(6.8); Table 6.2; plausible range chosen",
+                                doc="longest robot-in-control window", gt=0.0, le=60.0)
+    user_window_max: float = param(4.0, unit="s", symbol="T_U^max", source="(6.12); Table 6.2; plausible range chosen",
+                                   doc="longest user-in-control window (the fixed T_U when not adaptive)", gt=0.0,
+                                   le=60.0)
     adaptive_user_window: bool = param(True, unit="", symbol="", source="(6.12), §6.5.3",
                                        doc="adapt T_U to the measured velocities by (6.12)")
-    a1: float = param(2.0, unit="", symbol="a_1", source="(6.12); Table 6.2", doc="numerator of (6.12)", gt=0.0)
-    a2: float = param(2.0, unit="", symbol="a_2", source="(6.12); Table 6.2", doc="weight of |v_hat|", ge=0.0)
-    a3: float = param(1.0, unit="", symbol="a_3", source="(6.12); Table 6.2", doc="weight of |omega_hat|",
-                      ge=0.0)
-    kappa: float = param(4.0, unit="1/m", symbol="kappa", source="(6.2); kappa = 4 in §6.6",
-                         doc="attitude error gain of the robot's law", gt=0.0)
-    kappa_x: float = param(1.0, unit="1/m", symbol="kappa_x", source="(6.2)", doc="frame velocity gain", gt=0.0)
-    approach_gain: float = param(1.0, unit="1/m", symbol="k", source="§6.7.1: delta(l_y) = -pi/2 tanh(l_y)",
-                                 doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0)
+    a1: float = param(2.0, unit="", symbol="a_1", source="(6.12); Table 6.2; plausible range chosen",
+                      doc="numerator of (6.12)", gt=0.0, le=100.0)
+    a2: float = param(2.0, unit="", symbol="a_2", source="(6.12); Table 6.2; plausible range chosen",
+                      doc="weight of |v_hat|", ge=0.0, le=100.0)
+    a3: float = param(1.0, unit="", symbol="a_3", source="(6.12); Table 6.2; plausible range chosen",
+                      doc="weight of |omega_hat|", ge=0.0, le=100.0)
+    kappa: float = param(4.0, unit="1/m", symbol="kappa", source="(6.2); kappa = 4 in §6.6; plausible range chosen",
+                         doc="attitude error gain of the robot's law", gt=0.0, le=100.0)
+    kappa_x: float = param(1.0, unit="1/m", symbol="kappa_x", source="(6.2); plausible range chosen",
+                           doc="frame velocity gain", gt=0.0, le=100.0)
+    approach_gain: float = param(1.0, unit="1/m", symbol="k", source="§6.7.1: delta(l_y) = -pi/2 tanh(l_y); "
+                                 "plausible range chosen", doc="gain of delta(l) = -pi/2 tanh(k l)", gt=0.0, le=100.0)
     speed_filter: float = param(0.2, unit="s", symbol="", source="chosen (§6.5: v_user measured in the user window)",
                                 doc="time constant of the user's speed estimate: an exponential moving average of "
-                                    "the encoder velocities over the user window", gt=0.0)
+                                    "the encoder velocities over the user window (plausible range chosen)", gt=0.0,
+                                le=60.0)
     inner_wheel_forward: bool = param(True, unit="", symbol="", source="chosen (deviation from (6.2))",
                                       doc="limit the curvature to 2/b so that no rear wheel is driven backwards")
     min_pace: float = param(0.1, unit="m/s", symbol="", source="chosen",
                             doc="slowest estimated pace at which the robot takes over (below it the user is "
-                                "standing or starting: there is no pace to simulate)", gt=0.0)
+                                "standing or starting: there is no pace to simulate; at most the 3 m/s of [user.speed])",
+                            gt=0.0, le=3.0)
     time_windows: bool = param(True, unit="", symbol="p", source="(6.4)-(6.11); false: (6.3) alone (§6.6)",
                                doc="alternate user and robot windows; false keeps p = 1 (behavioural "
                                    "sharing only, Controller 2 of Fig 6.5)")
+    pace_freshness: float = param(0.05, unit="s", symbol="", source="chosen (§6.5: v_user is the pace of a user "
+                                  "who walks; 7 encoder samples at 7 ms)",
+                                  doc="the robot takes over only a user who walks now: the measured forward speed "
+                                      "was at least min_pace on every user-in-control sample of the last "
+                                      "pace_freshness seconds (after a stop the pace filter remembers the walking "
+                                      "pace for speed_filter ln(v / min_pace), about 0.4 s)", ge=0.0, le=2.0)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -131,9 +153,11 @@ class PassivityState(NamedTuple):
     ``tau_u``, ``tau_r`` [s]; the current user window ``t_u`` [s]; the estimates
     ``v_hat`` [m/s], ``omega_hat`` [rad/s] with ``estimated`` (1 once a window closed);
     the running estimate of the current user window (``run_v``, ``run_omega``, with
-    ``count`` samples); and ``motors`` (1 if the previous command had the robot in
+    ``count`` samples); ``motors`` (1 if the previous command had the robot in
     control, so its measured velocity is the robot's, not the user's; also 1 at the start,
-    when no motion has been measured yet).
+    when no motion has been measured yet); and ``walking`` [s], for how long the measured
+    forward speed of the user-in-control samples has stayed at or above ``min_pace``
+    (0 after a sample below it).
     """
 
     s: FloatArray
@@ -150,6 +174,7 @@ class PassivityState(NamedTuple):
     run_omega: FloatArray
     count: FloatArray
     motors: FloatArray
+    walking: FloatArray
 
 
 def user_window(params: PassivityParams, v_hat: FloatArray, omega_hat: FloatArray) -> FloatArray:
@@ -231,7 +256,7 @@ class SimulatedPassivity:
         p0 = z if self.params.time_windows else np.ones(batch)
         t_u = np.full(batch, self.params.user_window_max)
         return PassivityState(initial_abscissa(self.path, batch, observation), z, p0, np.ones(batch), z, z, t_u,
-                              z, z, z, z, z, z, np.ones(batch))
+                              z, z, z, z, z, z, np.ones(batch), z.copy())
 
     def step(self, state: PassivityState, obs: Observation, dt: float) -> tuple[PassivityState, Command]:
         prm = self.params
@@ -258,6 +283,14 @@ class SimulatedPassivity:
         run_v = np.where(user_sample, state.run_v + gain * (obs.v - state.run_v), state.run_v)
         run_om = np.where(user_sample, state.run_omega + gain * (obs.omega - state.run_omega), state.run_omega)
         count = state.count + user_sample
+        # is the user walking now? The filtered pace remembers a walking pace for a few
+        # filter time constants after a stop, so the hand-over also needs the latest
+        # user-in-control samples themselves at a walking speed (samples driven by the
+        # motors say nothing about the user and leave this unchanged)
+        walking = np.where(user_sample, np.where(obs.v >= prm.min_pace,
+                                                 np.minimum(state.walking + dt, prm.pace_freshness + dt), 0.0),
+                           state.walking)
+        walks_now = (walking > 0.0) & (walking + _EPS >= prm.pace_freshness)
 
         # behavioural hysteresis (6.9)-(6.10): q jumps on |e_theta|; when it drops to 0
         # the robot window is aborted (tau_R+ = (1 - q) tau_R, p+ = (1 - q) p)
@@ -272,10 +305,13 @@ class SimulatedPassivity:
             user_mode = p < 0.5
             # end of a user window (6.5): estimate, then p+ = min(q, 1 - p) = q, h+
             closes = user_mode & (tau_u + dt > t_u + _EPS)
-            v_hat, om_hat, estimated, h = self._take_estimate(closes & (count > 0), closes, run_v, run_om, v_hat,
+            measured = closes & (count > 0)  # this window measured the user: a fresh estimate
+            v_hat, om_hat, estimated, h = self._take_estimate(measured, closes, run_v, run_om, v_hat,
                                                               om_hat, estimated, h, curvature, obs.omega)
-            # no pace to simulate (a standing or starting user): the next user window begins
-            p = np.where(closes, np.where(v_hat >= prm.min_pace, q, 0.0), p)
+            # no pace to simulate (a standing, stopping or starting user, or no sample of the
+            # user in this window): the next user window begins
+            takes_over = measured & walks_now & (v_hat >= prm.min_pace)
+            p = np.where(closes, np.where(takes_over, q, 0.0), p)
             tau_u = np.where(closes, 0.0, tau_u)
             count = np.where(closes, 0.0, count)
             # end of a robot window (6.8)
@@ -294,7 +330,7 @@ class SimulatedPassivity:
             p = np.ones_like(q)
             # (a pace measured over at least one filter time constant, and a walking one)
             settled = count * dt >= prm.speed_filter
-            entering = (q > 0.5) & user_sample & settled & (run_v >= prm.min_pace)
+            entering = (q > 0.5) & user_sample & settled & walks_now & (run_v >= prm.min_pace)
             v_hat, om_hat, estimated, h = self._take_estimate(entering, entering, run_v, run_om, v_hat, om_hat,
                                                               estimated, h, curvature, obs.omega)
             count = np.where(entering, 0.0, count)
@@ -310,6 +346,8 @@ class SimulatedPassivity:
         v_cmd = np.where(robot, v_star, 0.0)
         om_cmd = np.where(robot, omega_star, 0.0)
         ref_r, ref_l = unicycle_to_wheels(v_cmd, om_cmd, self.wheel_radius, b)
+        if prm.inner_wheel_forward:  # the pivot's inner wheel at 0, not at -1e-16 (round-off)
+            ref_r, ref_l = np.maximum(ref_r, 0.0), np.maximum(ref_l, 0.0)
         authority = robot.astype(float)
 
         # the dynamic frame moves with the walker's measured speed, (6.2)
@@ -318,8 +356,9 @@ class SimulatedPassivity:
         if not finite.all():
             signals = {k: np.where(finite, v, 0.0) for k, v in signals.items()}
         signals.update(q=q, p=p, h=h, tau_u=tau_u, tau_r=tau_r, t_u=t_u, v_hat=v_hat, omega_hat=om_hat,
-                       estimated=estimated, v_star=v_star, omega_star=omega_star, curvature=curvature)
+                       estimated=estimated, v_star=v_star, omega_star=omega_star, curvature=curvature,
+                       walking=walking)
         new = PassivityState(s_next, q, p, h, tau_u, tau_r, t_u, v_hat, om_hat, estimated, run_v, run_om,
-                             count, authority)
+                             count, authority, walking)
         return new, Command(authority=authority, omega=om_cmd, actuators={"motor_right": ref_r, "motor_left": ref_l},
                             signals=signals)

@@ -17,7 +17,14 @@ walker, like the device counters of chapter 5:
   user's true speed over the steps after the first estimate;
 * ``robot_distance_user_still_m``: distance [m] the motors drove the walker while the
   user stood (true speed <= 0.05 m/s): (6.7)-(6.8) cannot see a user who stops inside a
-  robot window, which then runs on for up to ``T_R``.
+  robot window, which then runs on for up to ``T_R``;
+* ``robot_windows_user_still``: robot windows that opened while the user stood (true
+  speed <= 0.05 m/s): the robot must not take over a standing user; only a user who
+  stops in the very step a window opens can be counted (the encoders report the
+  previous step, as for a stop inside a robot window);
+* ``min_robot_wheel_speed_mps``: lowest true rear-wheel rim speed [m/s] during robot
+  control; negative when a wheel rolled backwards with the motors on (a hand-over while
+  the user turned on the spot, or a command below 0), ``None`` without robot steps.
 
 Ratios and means are ``None`` (JSON null) for a walker without robot steps (or without
 an estimate); batch means are over the walkers that have a value.
@@ -40,7 +47,8 @@ class PassivityMetrics:
     """Accumulates the chapter-6 metrics for a batch (see the module docstring)."""
 
     keys = ("robot_time_fraction", "robot_windows", "max_wheel_speed_ratio", "max_measured_wheel_speed_ratio",
-            "mean_speed_ratio", "speed_estimate_rmse_mps", "robot_distance_user_still_m")
+            "mean_speed_ratio", "speed_estimate_rmse_mps", "robot_distance_user_still_m",
+            "robot_windows_user_still", "min_robot_wheel_speed_mps")
 
     def __init__(self, batch: int, walker: Any, path: Any = None) -> None:
         self.r = float(walker.geometry.wheel_radius)
@@ -55,14 +63,22 @@ class PassivityMetrics:
         self.err_sq = z.copy()
         self.err_n = np.zeros(batch, dtype=np.int64)
         self.still_distance = z.copy()
+        self.still_windows = np.zeros(batch, dtype=np.int64)
+        self.min_wheel = np.full(batch, np.inf)
         self.dt: float | None = None
 
     def update(self, active: NDArray[np.bool_], command: Any, applied: Any, motion: Any, intent: Any,
                s_closest: FloatArray | None = None) -> None:
         robot = active & (np.asarray(applied.authority) > 0.5)
         self.robot_steps += robot
-        self.windows += robot & ~self.prev
+        opens = robot & ~self.prev
+        self.windows += opens
+        self.still_windows += opens & ~(intent.v > MIN_WALKING_SPEED)
         self.prev = np.where(active, robot, self.prev)
+        wheels = [motion.extras.get(n) for n in ("wheel_right", "wheel_left")]
+        if wheels[0] is not None and wheels[1] is not None:
+            slowest = self.r * np.minimum(wheels[0], wheels[1])
+            self.min_wheel = np.where(robot, np.minimum(self.min_wheel, slowest), self.min_wheel)
         sig = applied.signals
         v_hat = sig.get("v_hat")
         refs = [applied.actuators.get(n) for n in ("motor_right", "motor_left")]
@@ -98,14 +114,17 @@ class PassivityMetrics:
             "mean_speed_ratio": float(self.speed_sum[i] / self.speed_n[i]) if self.speed_n[i] else None,
             "speed_estimate_rmse_mps": float(np.sqrt(self.err_sq[i] / self.err_n[i])) if self.err_n[i] else None,
             "robot_distance_user_still_m": float(self.still_distance[i] * step_dt),
+            "robot_windows_user_still": int(self.still_windows[i]),
+            "min_robot_wheel_speed_mps": float(self.min_wheel[i]) if robot and np.isfinite(self.min_wheel[i])
+            else None,
         }
 
     @staticmethod
     def aggregate(per_walker: list[dict[str, Any]]) -> dict[str, Any]:
         """Batch values: mean fractions, ratios and errors (over the walkers that have
-        them), total windows and still distance, worst ratios."""
+        them), total windows and still distance, worst ratios and wheel speed."""
         def values(k: str) -> list[float]:
-            return [m[k] for m in per_walker if m[k] is not None]
+            return [m[k] for m in per_walker if m.get(k) is not None]
 
         def mean(k: str) -> float | None:
             v = values(k)
@@ -114,6 +133,10 @@ class PassivityMetrics:
         def worst(k: str) -> float | None:
             v = values(k)
             return float(max(v)) if v else None
+
+        def lowest(k: str) -> float | None:
+            v = values(k)
+            return float(min(v)) if v else None
         return {
             "robot_time_fraction": mean("robot_time_fraction"),
             "robot_windows": int(sum(m["robot_windows"] for m in per_walker)),
@@ -122,4 +145,6 @@ class PassivityMetrics:
             "mean_speed_ratio": mean("mean_speed_ratio"),
             "speed_estimate_rmse_mps": mean("speed_estimate_rmse_mps"),
             "robot_distance_user_still_m": float(sum(m["robot_distance_user_still_m"] for m in per_walker)),
+            "robot_windows_user_still": int(sum(m.get("robot_windows_user_still", 0) for m in per_walker)),
+            "min_robot_wheel_speed_mps": lowest("min_robot_wheel_speed_mps"),
         }
