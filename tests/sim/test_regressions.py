@@ -41,15 +41,18 @@ def test_non_finite_numbers_are_rejected_with_the_key(heading):
         parse_scenario(scenario(controller={"kappa": heading}))
 
 
-def test_start_at_the_path_end_completes_with_zero_duration():
-    r = sharewalk.simulate(parse_scenario(scenario(vehicle={"pose": [10.0, 0.0, 0.0]})))
-    assert r.metrics["completed"] and r.metrics["duration_s"] == 0.0
+def test_start_at_the_path_end_is_an_input_error():
+    """Issue 10, defect 4: a walker that cannot take a step is not a perfect run."""
+    with pytest.raises(ScenarioError, match="vehicle.pose: .*past the end of the path"):
+        parse_scenario(scenario(vehicle={"pose": [10.0, 0.0, 0.0]}))
+    with pytest.raises(ScenarioError, match="vehicle.pose"):
+        parse_scenario(scenario(vehicle={"pose": [10_000.0, 3.0, 0.0]}))  # 10 km away, beyond the end
 
 
-def test_start_inside_an_obstacle_is_a_collision():
+def test_start_inside_an_obstacle_is_an_input_error():
     d = scenario(map={"obstacles": [[[-1, -1], [1, -1], [1, 1], [-1, 1]]]})
-    r = sharewalk.simulate(parse_scenario(d))
-    assert r.metrics["collisions"] == 1 and r.metrics["min_clearance_m"] < 0
+    with pytest.raises(ScenarioError, match="vehicle.pose: .*overlaps an obstacle"):
+        parse_scenario(d)
 
 
 def test_a_still_walker_never_turns_under_law_6_2():
@@ -78,5 +81,6 @@ def test_resource_and_precision_limits_are_input_errors(sections, key):
 
 def test_batch_override_is_bounded():
     sc = parse_scenario(scenario(sim={"duration_s": 600.0}))
-    with pytest.raises(ScenarioError, match="sim.duration_s"):
+    # the log (sim.duration_s) or, on a machine with less free memory, the working arrays (sim.batch)
+    with pytest.raises(ScenarioError, match=r"sim\.(duration_s|batch)"):
         sharewalk.simulate(sc, batch=10**6)

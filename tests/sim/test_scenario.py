@@ -47,8 +47,8 @@ def test_base_scenario_parses_with_thesis_defaults():
 
 
 @pytest.mark.parametrize("changes, key, expected", [
-    ({"sim__dt_s": 0.0}, "sim.dt_s", "greater than 0"),
-    ({"sim__dt_s": -0.1}, "sim.dt_s", "greater than 0"),
+    ({"sim__dt_s": 0.0}, "sim.dt_s", "greater than or equal to 0.0001"),
+    ({"sim__dt_s": -0.1}, "sim.dt_s", "greater than or equal to 0.0001"),
     ({"sim__dt_s": "fast"}, "sim.dt_s", "valid number"),
     ({"sim__seed": 1.5}, "sim.seed", "integer"),
     ({"controller__no_such_key": 1}, "controller.no_such_key", "unknown key"),

@@ -1,7 +1,8 @@
 """Metrics of a simulation: pure functions of the logged arrays.
 
-Keys and units (the contract of ``metrics.json``): ``duration_s``, ``path_length_m``,
-``completed``, ``mean_abs_lateral_error_m``, ``std_abs_lateral_error_m``,
+Keys and units (the contract of ``metrics.json``): ``duration_s`` (simulated time),
+``path_length_m``, ``started`` (``False`` for a walker that never took a step: then the
+error and authority statistics are ``None``), ``completed``, ``mean_abs_lateral_error_m``, ``std_abs_lateral_error_m``,
 ``max_abs_lateral_error_m`` (over all logged steps of the distance to the path's
 closest point), ``mean_abs_attitude_error_deg`` (static-frame ``e_theta``),
 ``robot_authority_fraction`` (share of time the robot holds any authority),
@@ -34,11 +35,17 @@ def walker_metrics(log: dict[str, FloatArray], i: int, *, path_length: float, dt
     """Metrics of walker ``i`` of a batch log (arrays of shape (T, B)).
 
     ``min_clearance`` is the smallest clearance the loop checked (including the check
-    that stopped the walker), or ``None`` without obstacles.
+    that stopped the walker), or ``None`` without obstacles. ``steps`` is the number of
+    steps the walker was simulated and ``step_dt`` the simulation step: with both,
+    ``duration_s`` is ``steps * step_dt`` whatever the logging rate. A walker that never
+    took a step (it started past the path end or inside an obstacle) has
+    ``started = False`` and ``None`` for every error and authority statistic, never a
+    perfect score.
     """
     mask = log["active"][:, i] > 0.5 if "active" in log else np.zeros(0, dtype=bool)
     n = int(mask.sum())
-    if n == 0:  # stopped before its first step (at the path end, or inside an obstacle)
+    started = n > 0
+    if not started:  # stopped before its first step (at the path end, or inside an obstacle)
         log = {k: np.zeros((0, i + 1)) for k in ("distance", "e_theta", "authority")}
         mask = np.zeros(0, dtype=bool)
     dist = log["distance"][mask, i]
@@ -46,16 +53,23 @@ def walker_metrics(log: dict[str, FloatArray], i: int, *, path_length: float, dt
     share = log["authority"][mask, i]
     auth = share > 0.0
     rising = int(np.count_nonzero(auth[1:] & ~auth[:-1])) + (int(auth[0]) if n else 0)
+
+    def stat(values: FloatArray, fn: Any) -> float | None:
+        return float(fn(values)) if started else None  # a walker that never moved has no errors
+
+    # the simulated time comes from the steps simulated, not from the (possibly sparse) log
+    duration = steps * step_dt if step_dt is not None else n * dt
     out: dict[str, Any] = {
-        "duration_s": n * dt,
+        "duration_s": float(duration),
         "path_length_m": float(path_length),
+        "started": started,
         "completed": bool(completed),
-        "mean_abs_lateral_error_m": float(dist.mean()) if n else 0.0,
-        "std_abs_lateral_error_m": float(dist.std()) if n else 0.0,
-        "max_abs_lateral_error_m": float(dist.max()) if n else 0.0,
-        "mean_abs_attitude_error_deg": float(np.degrees(e.mean())) if n else 0.0,
-        "robot_authority_fraction": float(auth.mean()) if n else 0.0,
-        "mean_robot_authority": float(share.mean()) if n else 0.0,
+        "mean_abs_lateral_error_m": stat(dist, np.mean),
+        "std_abs_lateral_error_m": stat(dist, np.std),
+        "max_abs_lateral_error_m": stat(dist, np.max),
+        "mean_abs_attitude_error_deg": None if not started else float(np.degrees(e.mean())),
+        "robot_authority_fraction": stat(auth, np.mean),
+        "mean_robot_authority": stat(share, np.mean),
         "interventions": rising,
         "collisions": int(bool(collided)),
         "min_clearance_m": None if min_clearance is None else _finite(min_clearance),
@@ -134,8 +148,13 @@ def aggregate(per_walker: list[dict[str, Any]], step_metrics: list[Any] | None =
     for acc in step_metrics or ():
         extra_steps.update(acc.aggregate(per_walker))
 
-    def mean(key: str) -> float:
-        return float(np.mean([m[key] for m in per_walker]))
+    def mean(key: str) -> float | None:
+        values = [m[key] for m in per_walker if m[key] is not None]  # walkers that started
+        return float(np.mean(values)) if values else None
+
+    def largest(key: str) -> float | None:
+        values = [m[key] for m in per_walker if m[key] is not None]
+        return float(max(values)) if values else None
     clear = [m["min_clearance_m"] for m in per_walker if m["min_clearance_m"] is not None]
     extra: dict[str, Any] = {}
     first = per_walker[0]
@@ -154,11 +173,13 @@ def aggregate(per_walker: list[dict[str, Any]], step_metrics: list[Any] | None =
     return extra | extra_steps | {
         "duration_s": float(max(m["duration_s"] for m in per_walker)),
         "path_length_m": per_walker[0]["path_length_m"],
+        "started": all(m["started"] for m in per_walker),
+        "started_fraction": mean("started"),
         "completed": all(m["completed"] for m in per_walker),
         "completed_fraction": mean("completed"),
         "mean_abs_lateral_error_m": mean("mean_abs_lateral_error_m"),
         "std_abs_lateral_error_m": mean("std_abs_lateral_error_m"),
-        "max_abs_lateral_error_m": float(max(m["max_abs_lateral_error_m"] for m in per_walker)),
+        "max_abs_lateral_error_m": largest("max_abs_lateral_error_m"),
         "mean_abs_attitude_error_deg": mean("mean_abs_attitude_error_deg"),
         "robot_authority_fraction": mean("robot_authority_fraction"),
         "mean_robot_authority": mean("mean_robot_authority"),
@@ -190,7 +211,7 @@ def compute_metrics(log: dict[str, FloatArray], *, path_length: float, dt: float
 
 
 CORE_METRIC_KEYS = (
-    "duration_s", "path_length_m", "completed", "mean_abs_lateral_error_m",
+    "duration_s", "path_length_m", "started", "completed", "mean_abs_lateral_error_m",
     "std_abs_lateral_error_m", "max_abs_lateral_error_m", "mean_abs_attitude_error_deg",
     "robot_authority_fraction", "interventions", "collisions", "min_clearance_m",
 )

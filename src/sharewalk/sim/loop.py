@@ -35,10 +35,16 @@ from ..geometry.angles import angle_diff
 from ..geometry.path import Path
 from ..metrics.core import DeviceCounter, step_metric_classes
 from ..models.walkers import Walker
+from .faults import FaultInjector, FaultParams
 from .result import Result, compute_metrics
 from .world import World
 
 FloatArray = NDArray[np.float64]
+
+
+#: Most steps one run may take (about 3.9 h at the 7 ms loop); longer runs are an input
+#: error, not a hang.
+MAX_STEPS = 2_000_000
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -46,22 +52,23 @@ class SimSettings:
     """Rates and stopping rules of a simulation."""
 
     dt: float = param(0.007, unit="s", symbol="T_s", source="§3.2 (the FriWalk's 7 ms control period)",
-                      doc="control and integration step", gt=0.0, le=0.1)
-    duration: float = param(60.0, unit="s", symbol="", source="chosen", doc="maximum simulated time",
-                            gt=0.0)
+                      doc="control and integration step (plausible range chosen: 0.1 ms to 100 ms)",
+                      ge=1e-4, le=0.1)
+    duration: float = param(60.0, unit="s", symbol="", source="chosen",
+                            doc=f"maximum simulated time (at most {MAX_STEPS:,} steps of dt_s)", gt=0.0, le=86_400.0)
     actuation_delay: float = param(0.0, unit="s", symbol="Delta tau", source="§5.3 (100 ms in §5.3.2)",
                                    doc="pure delay between a command and its actuation", ge=0.0, le=5.0)
     log_every: int = param(1, unit="", symbol="", source="chosen",
-                           doc="log one step in this many (metrics use the logged steps)", ge=1)
+                           doc="log one step in this many (metrics use the logged steps)", ge=1, le=MAX_STEPS)
     goal_tolerance: float = param(1.0, unit="m", symbol="", source="chosen",
-                                  doc="distance to the path end that counts as arrival", gt=0.0)
+                                  doc="distance to the path end that counts as arrival", gt=0.0, le=100.0)
     stop_at_path_end: bool = param(True, unit="", doc="stop a walker when it passes the normal line at the "
                                                       "path end (completed if within goal_tolerance)")
     stop_on_collision: bool = param(True, unit="", doc="stop a walker when it collides")
     global_projection_every: int = param(
         25, unit="", symbol="", source="chosen",
         doc="steps between global closest-point searches of the logged static frame "
-            "(in between it is tracked locally, a few cm per step)", ge=1)
+            "(in between it is tracked locally, a few cm per step)", ge=1, le=MAX_STEPS)
 
     #: Jump of the tracked closest point accepted from a global search only when the new
     #: point is closer by more than this [m] (ties, as on closed paths, do not jump).
@@ -69,6 +76,9 @@ class SimSettings:
 
     def __post_init__(self) -> None:
         validate(self)
+        if self.steps > MAX_STEPS:
+            raise ParameterError("duration", f"{self.duration:g} s at dt = {self.dt:g} s is {self.steps:,} steps; "
+                                 f"at most {MAX_STEPS:,} are simulated: shorten duration or raise dt")
         if 0.0 < self.actuation_delay < 0.5 * self.dt:
             raise ParameterError("actuation_delay", f"{self.actuation_delay:g} s is shorter than half a step "
                                  f"(dt = {self.dt:g} s) and would be rounded to no delay")
@@ -94,7 +104,8 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
                      walker_offset: int = 0, estimator: Any = None,
                      devices: dict[str, Any] | None = None,
                      progress: Callable[[float], None] | None = None,
-                     info: dict[str, Any] | None = None) -> Result:
+                     info: dict[str, Any] | None = None,
+                     memory_budget: int | None = None, faults: FaultParams | None = None) -> Result:
     """Simulate a batch of walkers on one path.
 
     Parameters
@@ -125,12 +136,41 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         commands; the devices are returned in ``result.info["devices"]``.
     progress : callable, optional
         Called with the simulated fraction in [0, 1] about a hundred times per run.
+    faults : FaultParams, optional
+        Sensor and actuator faults to inject (:mod:`sharewalk.sim.faults`); their counts
+        join the metrics (``faults_injected``, ``fault_releases``...).
+    memory_budget : int, optional
+        Most memory [bytes] the run may need (default :func:`default_memory_budget`). A
+        large run is first estimated (:func:`estimate_run_bytes`); beyond the budget it is
+        refused with a :class:`ResourceLimitError` before anything big is allocated.
+
+    Raises
+    ------
+    ResourceLimitError
+        The run would need more memory than ``memory_budget``.
     """
     settings = settings or SimSettings()
     pose = np.asarray(pose, dtype=float).reshape(-1, 3)
     if not np.all(np.isfinite(pose)):
         raise ValueError("initial poses must be finite")
+    kwargs = dict(seed=seed, world=world, monitor_approach_gain=monitor_approach_gain, walker_offset=walker_offset,
+                  estimator=estimator, devices=devices, progress=progress, info=info, faults=faults)
+    budget = default_memory_budget() if memory_budget is None else int(memory_budget)
+    if _lower_bound_bytes(settings, len(pose)) > PROBE_THRESHOLD_BYTES or len(pose) * _MIN_WALKER_BYTES > budget:
+        need = estimate_run_bytes(path, walker, user, controller, pose, settings, world=world, estimator=estimator)
+        if need.total > budget:
+            raise ResourceLimitError(need, budget, len(pose), settings)
+    return _simulate(path, walker, user, controller, pose, settings, **kwargs)
+
+
+def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pose: FloatArray,
+              settings: SimSettings, *, seed: int | np.random.SeedSequence, world: World | None,
+              monitor_approach_gain: float, walker_offset: int, estimator: Any,
+              devices: dict[str, Any] | None, progress: Callable[[float], None] | None,
+              info: dict[str, Any] | None, faults: FaultParams | None = None) -> Result:
+    """The loop of :func:`simulate_walkers`, without the memory check."""
     batch = len(pose)
+    injector = FaultInjector(faults, batch, seed, walker_offset) if faults is not None and faults.any else None
     dt = settings.dt
     state = walker.init(pose, seed=seed, walker_offset=walker_offset)
     monitor = TanhApproach(k=monitor_approach_gain)
@@ -207,6 +247,8 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         else:
             obs_ctrl = estimator.observe(est_state, t, v_meas, omega_meas)
             obs_ctrl = obs_ctrl._replace(phi=obs_true.phi, phi_rate=obs_true.phi_rate, actuated=actuated)
+        if injector is not None:
+            obs_ctrl = injector.observe(t, obs_ctrl, active, dt)
         ctrl_state, command = controller.step(ctrl_state, obs_ctrl, dt)
         applied = command
         if settings.delay_steps:
@@ -222,6 +264,8 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
                                                               **{n: d.state for n, d in devices.items()}})
             for name, counter in counters.items():
                 counter.update(applied.actuators[name], active)
+        if injector is not None:
+            applied = injector.actuate(t, command, applied, active, dt)
         steps_run += active
         if not active.all():  # a walker that stopped is released: its motors do nothing more
             applied = dataclasses.replace(applied, authority=np.where(active, applied.authority, 0.0),
@@ -280,11 +324,122 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
                                           min_clearance=min_clearance if world is not None else None,
                                           devices=counters, steps=steps_run, step_dt=dt,
                                           step_metrics=accumulators)
+    if injector is not None:
+        metrics.update(injector.metrics())
+        for i, m in enumerate(per_walker):
+            m.update(injector.walker_metrics(i))
     return Result(log=arrays, metrics=metrics, per_walker=per_walker, path=path, world=world,
                   settings=settings, info=meta)
 
 
 ArrayLike2D = Sequence[Sequence[float]] | NDArray[np.float64]
+
+# ---------------------------------------------------------------- memory
+#: Share of the machine's available memory (``MemAvailable``) a run may plan to use.
+MEMORY_SHARE = 0.6
+#: Memory budget where the available memory cannot be read [bytes].
+FALLBACK_MEMORY_BUDGET = 8 * 1024**3
+#: Runs whose plain lower bound of memory passes this [bytes] are estimated by probing.
+PROBE_THRESHOLD_BYTES = 256 * 1024**2
+#: Fewest bytes one walker needs per step (pose, speeds, a few states and their
+#: temporaries); the lower bound that decides whether to probe.
+_MIN_WALKER_BYTES = 40 * 8
+#: Batch sizes of the probe runs: a warm-up (lazy imports and caches), then two whose
+#: difference removes the fixed costs.
+_PROBE_BATCHES = (16, 128, 1024)
+_PROBE_STEPS = 3
+
+
+def default_memory_budget() -> int:
+    """:data:`MEMORY_SHARE` of the memory the system reports available, in bytes
+    (:data:`FALLBACK_MEMORY_BUDGET` where ``/proc/meminfo`` cannot be read)."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as fh:
+            for line in fh:
+                if line.startswith("MemAvailable:"):
+                    return int(int(line.split()[1]) * 1024 * MEMORY_SHARE)
+    except (OSError, ValueError, IndexError):
+        pass
+    return FALLBACK_MEMORY_BUDGET
+
+
+@dataclass(frozen=True)
+class MemoryEstimate:
+    """Memory [bytes] a run needs: ``log`` (the logged columns over the run) and ``work``
+    (states and per-step temporaries of the batch); ``columns`` is the number of logged
+    columns and ``per_walker`` the working bytes of one walker."""
+
+    log: int
+    work: int
+    columns: int
+    per_walker: float
+
+    @property
+    def total(self) -> int:
+        return self.log + self.work
+
+
+class ResourceLimitError(ValueError):
+    """A run needs more memory than its budget. ``key`` names the setting to change
+    (``"batch"`` when the working arrays alone are too big, else ``"duration"``: the log)."""
+
+    def __init__(self, need: MemoryEstimate, budget: int, batch: int, settings: SimSettings) -> None:
+        self.need, self.budget = need, budget
+        gib = 1024**3
+        if need.work > budget:
+            self.key = "batch"
+            msg = (f"{batch} walkers need about {need.work / gib:.2f} GiB of working arrays "
+                   f"({need.per_walker / 1024:.1f} KiB each), more than the {budget / gib:.1f} GiB available "
+                   f"to a run: lower batch (at most about {int(budget // max(need.per_walker, 1.0)):,})")
+        else:
+            self.key = "duration"
+            msg = (f"the log of {batch} walker(s) over {settings.duration:g} s at dt = {settings.dt:g} s "
+                   f"({need.columns} columns, one step in {settings.log_every}) would take {need.log / gib:.2f} GiB "
+                   f"and the run {need.total / gib:.2f} GiB, more than the {budget / gib:.1f} GiB available to "
+                   f"a run: shorten duration, raise log_every or lower batch")
+        super().__init__(msg)
+
+
+def _lower_bound_bytes(settings: SimSettings, batch: int) -> int:
+    return settings.log_bytes(batch, columns=len(LOG_COLUMNS)) + batch * _MIN_WALKER_BYTES
+
+
+def estimate_run_bytes(path: Path, walker: Walker, user: Any, controller: Controller, pose: ArrayLike2D,
+                       settings: SimSettings, *, world: World | None = None, estimator: Any = None) -> MemoryEstimate:
+    """Estimate the memory of a run from two short probe runs of the same parts.
+
+    The probes simulate :data:`_PROBE_STEPS` steps of small batches (copies of the first
+    pose, fresh simulated devices) under ``tracemalloc``: after a warm-up run, the
+    difference of the peaks of two batch sizes per walker is the working memory of one
+    walker (states, random streams, log rows and every temporary of a step), and the
+    probe's log gives the real number of columns.
+    """
+    import tracemalloc
+
+    pose = np.asarray(pose, dtype=float).reshape(-1, 3)
+    batch = len(pose)
+    probe_settings = dataclasses.replace(settings, duration=_PROBE_STEPS * settings.dt, log_every=1)
+    peaks = []
+    columns = len(LOG_COLUMNS)
+    was_tracing = tracemalloc.is_tracing()
+    if not was_tracing:
+        tracemalloc.start()
+    try:
+        for b in _PROBE_BATCHES:
+            tracemalloc.reset_peak()
+            base, _ = tracemalloc.get_traced_memory()
+            res = _simulate(path, walker, user, controller, np.tile(pose[0], (b, 1)), probe_settings, seed=0,
+                            world=world, monitor_approach_gain=DEFAULT_APPROACH_GAIN, walker_offset=0,
+                            estimator=estimator, devices=None, progress=None, info=None)
+            peaks.append(tracemalloc.get_traced_memory()[1] - base)
+            columns = max(columns, len(res.log))
+            del res
+    finally:
+        if not was_tracing:
+            tracemalloc.stop()
+    per_walker = max((peaks[2] - peaks[1]) / (_PROBE_BATCHES[2] - _PROBE_BATCHES[1]), float(_MIN_WALKER_BYTES))
+    log = settings.log_bytes(batch, columns=columns)
+    return MemoryEstimate(log=int(log), work=int(per_walker * batch), columns=columns, per_walker=per_walker)
 
 
 class _Log:

@@ -42,14 +42,15 @@ from ..control.laws import AttitudeLaw, AttitudeLawParams, SoetantoLaw, Soetanto
 from ..control.passivity import PassivityParams, SimulatedPassivity
 from ..control.stiffness import RigidSteering, StiffnessParams, VariableStiffness
 from ..control.strategies import UserOnly, UserOnlyParams
-from ..geometry.path import Path, PathError
+from ..geometry.path import DEFAULT_SPACING_M, Path, PathError
 from ..localization.odometry import OdometryEstimator, OdometryParams
 from ..models.walkers import WALKERS, Walker, WalkerGeometry
 from ..users import USER_MODELS
 from ..users.haptic import HapticResponse
 from ..users.speed import SPEED_PROFILES
 from ..users.user import SimulatedUser
-from .loop import SimSettings, simulate_walkers
+from .faults import FaultParams
+from .loop import ResourceLimitError, SimSettings, simulate_walkers
 from .result import Result
 from .world import World
 
@@ -262,11 +263,46 @@ STRATEGIES: dict[str, StrategyFactory] = {
 class RunOptions:
     """``[sim]`` keys that are not simulation settings: the seed and the batch size."""
 
-    seed: int = param(0, unit="", symbol="", source="", doc="root seed of every random stream", ge=0)
-    batch: int = param(1, unit="", symbol="", source="", doc="walkers simulated at once (Monte Carlo)", ge=1)
+    seed: int = param(0, unit="", symbol="", source="", doc="root seed of every random stream", ge=0,
+                      le=2**53)
+    batch: int = param(1, unit="", symbol="", source="",
+                       doc="walkers simulated at once (Monte Carlo; a run that would not fit in memory is refused)",
+                       ge=1, le=100_000_000)
 
     def __post_init__(self) -> None:
         validate(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PathOptions:
+    """``[path]`` keys: the path given by waypoints, or planned on the ``[map]``."""
+
+    waypoints: list[list[float]] | None = param(
+        None, unit="", source="§2.2.1", doc="[[x, y], ...] in metres: 2 points make a line, more a G1 clothoid "
+        "spline through them (give either waypoints or plan_to)")
+    plan_to: str | list[float] | None = param(
+        None, unit="", source="§3.3", doc="a place of the [map] or [x, y] in metres: the path is planned from "
+        "vehicle.pose (give either waypoints or plan_to)")
+    start_heading: float | None = param(None, unit="rad", source="chosen",
+                                        doc="heading imposed at the first waypoint (default: the spline's)",
+                                        ge=-2 * math.pi, le=2 * math.pi)
+    spacing: float = param(DEFAULT_SPACING_M, unit="m", source="chosen",
+                           doc="distance between the path samples used for evaluation and projection",
+                           ge=0.001, le=0.1)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class MapOptions:
+    """``[map]`` keys: a map file or bundled map, and/or inline obstacles."""
+
+    file: str | None = param(None, unit="", source="§3.3",
+                             doc="a map TOML file, relative to the scenario (see `sharewalk maps`)")
+    name: str | None = param(None, unit="", source="§3.3", doc="a bundled map: \"lab\" or \"department\"")
+    obstacles: list[list[list[float]]] | None = param(None, unit="", source="chosen",
+                                                      doc="polygons [[[x, y], ...], ...] in metres, added to the map's")
 
 
 #: Parameter classes behind each strategy's keys (for documentation: ``sharewalk params``).
@@ -286,6 +322,7 @@ STRATEGY_PARAMS: dict[str, list[tuple[str, type]]] = {
 def parameter_groups() -> list[tuple[str, str, type]]:
     """``(section, selector, parameter class)`` for every group of scenario keys."""
     groups: list[tuple[str, str, type]] = [("sim", "", RunOptions), ("sim", "", SimSettings),
+                                           ("path", "", PathOptions), ("map", "", MapOptions),
                                            ("vehicle", "", WalkerGeometry)]
     groups += _hardware_groups()
     groups += [("user", f'model = "{n}"', c) for n, c in USER_MODELS.items()]
@@ -294,6 +331,7 @@ def parameter_groups() -> list[tuple[str, str, type]]:
     for name, entries in STRATEGY_PARAMS.items():
         groups += [("controller", f'strategy = "{name}"' + (f", {sel}" if sel else ""), c) for sel, c in entries]
     groups += [("localization", 'model = "odometry"', OdometryParams)]
+    groups += [("faults", "", FaultParams)]
     return groups
 
 
@@ -313,7 +351,14 @@ def _hardware_groups() -> list[tuple[str, str, type]]:
 
 def describe_keys(cls: type) -> list[dict[str, Any]]:
     """One row per scenario key of a parameter class: key, default (config units), unit,
-    thesis symbol, source and description."""
+    thesis symbol, source, description and range.
+
+    ``range`` is the accepted interval in config units (degrees for ``_deg`` keys) as
+    :func:`sharewalk._params.param_range` gives it, ``{"low", "low_inclusive", "high",
+    "high_inclusive", "text"}`` with e.g. ``text = "(0, 1]"``; ``None`` for a key that is not
+    a number (a flag, a choice, a list)."""
+    from .._params import is_numeric, param_range
+
     rows = []
     hints = typing.get_type_hints(cls)
     for f in dataclasses.fields(cls):
@@ -322,12 +367,15 @@ def describe_keys(cls: type) -> list[dict[str, Any]]:
         meta = f.metadata
         default = f.default
         unit = meta.get("unit", "")
-        if _is_angle(f):
+        angle = _is_angle(f)
+        if angle:
             default = None if default is None else math.degrees(default)
             unit = "deg" if unit == "rad" else "deg/s"
+        numeric = is_numeric(hints[f.name]) and not meta.get("choices")
         rows.append({"key": config_key(f), "default": default, "unit": unit,
                      "symbol": meta.get("symbol", ""), "source": meta.get("source", ""),
-                     "doc": meta.get("doc", "")})
+                     "doc": meta.get("doc", ""),
+                     "range": param_range(meta, math.degrees if angle else None) if numeric else None})
     return rows
 
 
@@ -348,6 +396,7 @@ class Scenario:
     world: World | None
     monitor_approach_gain: float
     estimator: Any = None
+    faults: FaultParams | None = None
     source: str | None = None
     raw: dict[str, Any] = dataclasses.field(default_factory=dict)
 
@@ -355,9 +404,7 @@ class Scenario:
         return dataclasses.replace(self, **changes)
 
 
-_CONFIG = ConfigDict(extra="forbid", strict=True, allow_inf_nan=False)
-
-_SECTIONS = ("sim", "path", "vehicle", "user", "controller", "map", "localization")
+_SECTIONS = ("sim", "path", "vehicle", "user", "controller", "map", "localization", "faults")
 
 #: ``[localization] model``: what pose the controller sees.
 ESTIMATORS = {"truth": None, "odometry": OdometryParams}
@@ -373,21 +420,6 @@ def _section(data: dict[str, Any], name: str, problems: list, required: bool = T
         problems.append((name, f"expected a table, got {type(sec).__name__}"))
         return {}
     return dict(sec)
-
-
-#: Largest log a run may allocate [bytes]; beyond it the scenario is rejected.
-MAX_LOG_BYTES = 4 * 1024**3
-
-
-def log_size_problems(settings: SimSettings, batch: int) -> list[tuple[str, str]]:
-    """A problem naming the keys to change when a run would log more than
-    :data:`MAX_LOG_BYTES`."""
-    size = settings.log_bytes(batch)
-    if size <= MAX_LOG_BYTES:
-        return []
-    return [("sim.duration_s", f"the log of {batch} walker(s) over {settings.duration:g} s at "
-             f"dt_s = {settings.dt:g} would take {size / 1024**3:.1f} GiB (limit "
-             f"{MAX_LOG_BYTES / 1024**3:.0f} GiB): shorten duration_s, raise log_every or lower batch")]
 
 
 def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
@@ -407,7 +439,6 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
     seed, batch = run.seed, run.batch
     settings = build_params(SimSettings, {k: v for k, v in sim.items() if k not in run_keys}, ("sim",),
                             problems) or SimSettings()
-    problems.extend(log_size_problems(settings, batch))
 
     # [vehicle]
     sec = _section(data, "vehicle", problems)
@@ -450,17 +481,10 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
     world, map_data = None, None
     sec = _section(data, "map", problems, required=False)
     if sec:
-        map_model = create_model("MapConfig", __config__=_CONFIG,
-                                 file=(str | None, None), name=(str | None, None),
-                                 obstacles=(list[list[list[float]]], Field(default_factory=list)))
-        try:
-            mc = map_model.model_validate(sec)
-        except ValidationError as exc:
-            problems.extend(_pydantic_problems(exc, ("map",)))
-            mc = None
+        mc = build_params(MapOptions, sec, ("map",), problems)
         if mc is not None:
             map_data = _load_map_section(mc, source, problems)
-            polygons = list(mc.obstacles)
+            polygons = list(mc.obstacles or ())
             if map_data is not None:
                 polygons = map_data.obstacle_polygons() + polygons
             if polygons:
@@ -472,30 +496,23 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
     # [path]
     path = None
     sec = _section(data, "path", problems)
-    path_model = create_model("PathConfig", __config__=_CONFIG,
-                              waypoints=(list[list[float]] | None, None),
-                              plan_to=(str | list[float] | None, None),
-                              start_heading_deg=(float | None, None),
-                              spacing_m=(float, Field(0.02, ge=0.001, le=0.1)))
-    try:
-        pc = path_model.model_validate(sec)
-    except ValidationError as exc:
-        problems.extend(_pydantic_problems(exc, ("path",)))
-        pc = None
+    pc = build_params(PathOptions, sec, ("path",), problems)
     if pc is not None:
         if (pc.waypoints is None) == (pc.plan_to is None):
             problems.append(("path", "give either waypoints = [[x, y], ...] or plan_to = \"place\" (with [map])"))
         elif pc.waypoints is not None:
             try:
-                heading = None if pc.start_heading_deg is None else math.radians(pc.start_heading_deg)
-                path = Path.from_waypoints(pc.waypoints, start_heading=heading, spacing=pc.spacing_m)
+                path = Path.from_waypoints(pc.waypoints, start_heading=pc.start_heading, spacing=pc.spacing)
             except PathError as exc:
                 problems.append(("path.waypoints", str(exc)))
         elif map_data is None:
             if not any(key == "map" or key.startswith("map.") for key, _ in problems):
                 problems.append(("path.plan_to", "planning needs a map: add [map] file = \"...\" or name = \"lab\""))
         elif geometry is not None:
-            path = _plan(map_data, pose, pc.plan_to, geometry, pc.start_heading_deg, problems)
+            path = _plan(map_data, pose, pc.plan_to, geometry, pc.start_heading, problems)
+
+    if path is not None and walker is not None and not any(k == "vehicle.pose" for k, _ in problems):
+        problems.extend(_start_problems(path, walker, world, pose, settings))
 
     # [localization]
     estimator = None
@@ -508,6 +525,12 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
                 estimator = OdometryEstimator(geometry, est_params)
         elif kind == "truth" and sec:
             problems.extend((f"localization.{k}", "unknown key") for k in sec)
+
+    # [faults]
+    faults = None
+    sec = _section(data, "faults", problems, required=False)
+    if sec:
+        faults = build_params(FaultParams, sec, ("faults",), problems)
 
     # [controller]
     sec = _section(data, "controller", problems)
@@ -532,7 +555,7 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
     return Scenario(path=path, walker=walker, user=SimulatedUser(path, speed, steering),
                     controller=controller, strategy=strategy or "", pose=pose, settings=settings,
                     seed=seed, batch=batch, world=world, monitor_approach_gain=approach,
-                    estimator=estimator, source=source, raw=data)
+                    estimator=estimator, faults=faults, source=source, raw=data)
 
 
 def _load_map_section(mc: Any, source: str | None, problems: list[tuple[str, str]]) -> Any:
@@ -559,11 +582,11 @@ def _load_map_section(mc: Any, source: str | None, problems: list[tuple[str, str
 
 
 def _plan(map_data: Any, pose: tuple[float, float, float], goal: Any, geometry: WalkerGeometry,
-          start_heading_deg: float | None, problems: list[tuple[str, str]]) -> Path | None:
+          start_heading: float | None, problems: list[tuple[str, str]]) -> Path | None:
     """Plan the path from the vehicle pose to ``[path] plan_to`` (thesis §3.3)."""
     from ..planning import PlanningError, plan_path
 
-    heading = pose[2] if start_heading_deg is None else math.radians(start_heading_deg)
+    heading = pose[2] if start_heading is None else start_heading
     try:
         return plan_path(map_data, start=(pose[0], pose[1], heading),
                          goal=goal if isinstance(goal, str) else tuple(goal), geometry=geometry).path
@@ -572,6 +595,26 @@ def _plan(map_data: Any, pose: tuple[float, float, float], goal: Any, geometry: 
     except ValueError as exc:
         problems.append(("path.plan_to", str(exc)))
     return None
+
+
+def _start_problems(path: Path, walker: Walker, world: World | None, pose: tuple[float, float, float],
+                    settings: SimSettings) -> list[tuple[str, str]]:
+    """A pose from which the run could not take a single step is an input error, not a
+    perfect run of zero seconds: past the end of the path, or inside an obstacle."""
+    out = []
+    x, y, _ = pose
+    proj = path.project(np.array([x]), np.array([y]))
+    if settings.stop_at_path_end and proj.s[0] >= path.length - 1e-9:
+        out.append(("vehicle.pose", f"({x:g}, {y:g}) is at or past the end of the path (its closest point is "
+                    f"the end, {float(proj.distance[0]):.4g} m away): the run would stop before its first step; "
+                    f"expected a pose beside the path, before its end"))
+    if world is not None and settings.stop_on_collision:
+        state = walker.init(np.array([pose], dtype=float))
+        clearance = float(world.clearance(walker.geometry, state)[0])
+        if clearance <= 0.0:
+            out.append(("vehicle.pose", f"({x:g}, {y:g}): the walker's footprint overlaps an obstacle by "
+                        f"{-clearance:.3g} m: the run would stop before its first step; expected a pose in free space"))
+    return out
 
 
 def _compatibility(strategy: str, controller: Any, walker: Walker) -> list[tuple[str, str]]:
@@ -594,10 +637,15 @@ def load_scenario(path: str | FsPath) -> Scenario:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
         raise ScenarioError([("", f"cannot read the file: {exc.strerror or exc}")], str(p)) from None
+    except UnicodeDecodeError as exc:
+        raise ScenarioError([("", f"expected UTF-8 text (TOML), got byte 0x{exc.object[exc.start]:02x} "
+                                  f"at offset {exc.start}")], str(p)) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError([("", f"invalid TOML: {exc}")], str(p)) from None
+    except RecursionError:
+        raise ScenarioError([("", "invalid TOML: arrays or tables nested too deeply")], str(p)) from None
     return parse_scenario(data, source=str(p))
 
 
@@ -605,15 +653,16 @@ def simulate(scenario: Scenario, *, seed: int | None = None, batch: int | None =
              progress: Callable[[float], None] | None = None) -> Result:
     """Run a scenario; ``seed`` and ``batch`` override the file's ``[sim]`` values."""
     b = scenario.batch if batch is None else int(batch)
-    if b != scenario.batch:
-        too_big = log_size_problems(scenario.settings, b)
-        if too_big:
-            raise ScenarioError(too_big, scenario.source)
     pose = np.tile(np.asarray(scenario.pose, dtype=float), (b, 1))
     info = {"strategy": scenario.strategy, "vehicle": scenario.walker.name,
             "source": scenario.source}
-    return simulate_walkers(scenario.path, scenario.walker, scenario.user, scenario.controller,
-                            pose, scenario.settings,
-                            seed=scenario.seed if seed is None else int(seed),
-                            world=scenario.world, monitor_approach_gain=scenario.monitor_approach_gain,
-                            estimator=scenario.estimator, progress=progress, info=info)
+    try:
+        return simulate_walkers(scenario.path, scenario.walker, scenario.user, scenario.controller,
+                                pose, scenario.settings,
+                                seed=scenario.seed if seed is None else int(seed),
+                                world=scenario.world, monitor_approach_gain=scenario.monitor_approach_gain,
+                                estimator=scenario.estimator, progress=progress, info=info,
+                                faults=scenario.faults)
+    except ResourceLimitError as exc:
+        key = {"batch": "sim.batch", "duration": "sim.duration_s"}[exc.key]
+        raise ScenarioError([(key, str(exc))], scenario.source) from None
