@@ -154,9 +154,9 @@ def test_replan_errors(corridor):
     p = plan.path.evaluate(walker_s + 0.5)
     with pytest.raises(PlanningError, match="obstacle: the obstacle is already within"):
         replan_around(plan, _person(float(p.x), float(p.y)), walker_s=walker_s, map=m)
-    with pytest.raises(PlanningError, match="obstacle: the polygon is self-intersecting"):
+    with pytest.raises(PlanningError, match="obstacle: the polygon is not simple .*self-intersecting"):
         replan_around(plan, [[0, 0], [1, 1], [1, 0], [0, 1.5]], walker_s=walker_s, map=m)
-    with pytest.raises(PlanningError, match="obstacle: expected a polygon of at least 3"):
+    with pytest.raises(PlanningError, match="obstacle: expected at least 3 distinct vertices"):
         replan_around(plan, [[0, 0], [1, 1]], walker_s=walker_s, map=m)
     with pytest.raises(PlanningError, match=r"walker_s: expected an abscissa in \[0, "):
         replan_around(plan, shapely.box(0, 0, 1, 1), walker_s=-3.0, map=m)

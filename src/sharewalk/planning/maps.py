@@ -23,7 +23,29 @@ closing vertex may be repeated. Loading checks that every polygon is simple (no
 self-intersection, no repeated vertex, non-zero area), that no obstacle lies entirely
 outside the boundary, and that every place lies in free space (inside the boundary and
 outside every obstacle). Obstacles may overlap (their union is the blocked area) and
-may cross the boundary. Unknown keys are errors.
+may cross the boundary. Unknown keys are errors. The polygon rules and their messages
+are those of :func:`sharewalk.geometry.validate_polygon`, which
+:class:`sharewalk.sim.World` (a scenario's inline ``[map] obstacles``) applies too.
+
+Limits
+------
+A map describes one building floor, a few hundred metres at most:
+
+* every coordinate (vertex or place) is finite and within
+  :data:`~sharewalk.geometry.MAX_COORDINATE_M` = 1e6 m of the origin;
+* the *planning area* (the boundary's bounding box; without a boundary, the bounding
+  box of the obstacles and places padded by :data:`UNBOUNDED_PAD_M`) must fit the
+  planner's 5 cm distance field of at most
+  :data:`~sharewalk.planning.roadmap.MAX_FIELD_CELLS` = 12.5 million cells (about
+  425 MB), e.g. 300 m x 100 m or 175 m x 175 m. Larger maps are refused at ``boundary``
+  (without a boundary, at the obstacle or place that lies farthest out), never
+  allocated;
+* when planning, the outline of the walker's free area (the obstacles inflated by the
+  footprint radius and safety margin, and the walls) must need at most
+  :data:`~sharewalk.planning.roadmap.MAX_ROADMAP_SAMPLES` roadmap samples (12 km of
+  outline, about 500 MB); above, the planner refuses the map at ``obstacles``.
+
+The grid is never coarsened to fit (see :mod:`sharewalk.planning.roadmap`).
 
 A :class:`MapError` names the file, the key path (``places.restrooms``,
 ``obstacles[2].polygon``) and what was expected, for every problem found at once.
@@ -46,11 +68,17 @@ import shapely
 from numpy.typing import NDArray
 from shapely.geometry.base import BaseGeometry
 
+from ..geometry.polygons import COINCIDENT_TOL_M, PolygonError, validate_point, validate_polygon
+from .roadmap import TooLarge, check_field_size
+
 FloatArray = NDArray[np.float64]
 
 #: Thickness [m] of the wall strips that :meth:`MapData.obstacle_polygons` builds
 #: outside the boundary (clearance only depends on their inner side).
 WALL_THICKNESS_M = 0.2
+#: Margin [m] around the obstacles and places of an unbounded map (no boundary) inside
+#: which the planner searches.
+UNBOUNDED_PAD_M = 5.0
 
 _TOP_KEYS = ("name", "description", "boundary", "obstacles", "places")
 
@@ -137,6 +165,16 @@ class MapData:
         lo = allp.min(axis=0)
         hi = allp.max(axis=0)
         return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+
+    def planning_bounds(self) -> tuple[float, float, float, float]:
+        """``(xmin, ymin, xmax, ymax)`` [m] of the area the planner searches: the
+        boundary's bounds, or without a boundary :meth:`bounds` padded by
+        :data:`UNBOUNDED_PAD_M`."""
+        if self.boundary is not None:
+            lo, hi = self.boundary.min(axis=0), self.boundary.max(axis=0)
+            return float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])
+        xmin, ymin, xmax, ymax = self.bounds()
+        return xmin - UNBOUNDED_PAD_M, ymin - UNBOUNDED_PAD_M, xmax + UNBOUNDED_PAD_M, ymax + UNBOUNDED_PAD_M
 
     def obstacle_at(self, x: float, y: float) -> int | None:
         """Index of an obstacle containing or touching ``(x, y)`` [m], else ``None``."""
@@ -295,6 +333,7 @@ def parse_map(data: Mapping[str, Any], source: str = "<dict>") -> MapData:
 
     obstacles: list[FloatArray] = []
     names: list[str] = []
+    kept: list[int] = []  # index in the file of each obstacle kept
     raw_obstacles = data.get("obstacles", [])
     if not isinstance(raw_obstacles, list):
         problems.append(("obstacles", "expected an array of tables ([[obstacles]] with 'polygon')"))
@@ -323,6 +362,7 @@ def parse_map(data: Mapping[str, Any], source: str = "<dict>") -> MapData:
             continue
         obstacles.append(poly)
         names.append(oname)
+        kept.append(k)
 
     places: dict[str, tuple[float, float]] = {}
     raw_places = data.get("places")
@@ -350,6 +390,7 @@ def parse_map(data: Mapping[str, Any], source: str = "<dict>") -> MapData:
                 continue
             places[str(pname)] = xy
 
+    problems.extend(_size_problems(boundary, obstacles, [f"obstacles[{k}]" for k in kept], places))
     if problems:
         raise MapError(problems, source)
     return MapData(name=str(name), places=MappingProxyType(places), obstacles=tuple(obstacles),
@@ -358,61 +399,52 @@ def parse_map(data: Mapping[str, Any], source: str = "<dict>") -> MapData:
 
 
 # ------------------------------------------------------------------ helpers
-def _is_number(v: Any) -> bool:
-    return isinstance(v, (int, float)) and not isinstance(v, bool)
-
-
 def _point(value: Any, key: str, problems: list[tuple[str, str]]) -> tuple[float, float] | None:
-    if not isinstance(value, (list, tuple)) or len(value) != 2 or not all(_is_number(v) for v in value):
-        problems.append((key, f"expected [x, y], two numbers [m], got {value!r}"))
+    try:
+        return validate_point(value)
+    except PolygonError as exc:
+        problems.append((key, exc.message))
         return None
-    x, y = float(value[0]), float(value[1])
-    if not (math.isfinite(x) and math.isfinite(y)):
-        problems.append((key, f"expected finite coordinates, got {value!r}"))
-        return None
-    return x, y
 
 
 def _polygon(value: Any, key: str, problems: list[tuple[str, str]]) -> FloatArray | None:
-    """A validated polygon as a counter-clockwise open ring (N x 2), or ``None``."""
-    if not isinstance(value, (list, tuple)):
-        problems.append((key, f"expected a list of [x, y] vertices [m], got {type(value).__name__}"))
+    """A validated polygon as a counter-clockwise open ring (N x 2), or ``None``: the
+    rules and messages of :func:`sharewalk.geometry.validate_polygon`, which
+    :class:`sharewalk.sim.World` applies too."""
+    try:
+        return validate_polygon(value)
+    except PolygonError as exc:
+        problems.append((exc.key(key), exc.message))
         return None
-    pts = []
-    for i, v in enumerate(value):
-        xy = _point(v, f"{key}[{i}]", problems)
-        if xy is None:
-            return None
-        pts.append(xy)
-    if len(pts) >= 2 and pts[0] == pts[-1]:
-        pts = pts[:-1]  # explicitly closed ring
-    if len(pts) < 3:
-        problems.append((key, f"expected at least 3 distinct vertices, got {len(pts)}"))
-        return None
-    arr = np.array(pts, dtype=float)
-    gaps = np.hypot(*(np.roll(arr, -1, axis=0) - arr).T)
-    if np.any(gaps < 1e-9):
-        i = int(np.argmax(gaps < 1e-9))
-        problems.append((key, f"vertices {i} and {(i + 1) % len(arr)} coincide; "
-                              "expected a simple polygon"))
-        return None
-    centred = arr - arr.mean(axis=0)
-    if np.linalg.svd(centred, compute_uv=False)[-1] <= 1e-9 * max(1.0, float(np.abs(centred).max())):
-        problems.append((key, "the polygon has no area (its vertices are collinear)"))
-        return None
-    poly = shapely.Polygon(arr)
-    if not poly.is_valid:
-        reason = shapely.is_valid_reason(poly)
-        problems.append((key, f"the polygon is not simple ({reason}); expected a closed, "
-                              "non-self-intersecting ring"))
-        return None
-    if poly.area <= 1e-12:
-        problems.append((key, "the polygon has no area"))
-        return None
-    if not poly.exterior.is_ccw:
-        arr = arr[::-1].copy()
-    arr.setflags(write=False)
-    return arr
+
+
+def _size_problems(boundary: FloatArray | None, obstacles: list[FloatArray], obstacle_keys: list[str],
+                   places: Mapping[str, tuple[float, float]]) -> list[tuple[str, str]]:
+    """The planning area must fit the planner's distance field (module docstring,
+    Limits): a problem at ``boundary`` or, without one, at the obstacle or place that
+    lies farthest from the others (the median of their centres)."""
+    if boundary is not None:
+        lo, hi = boundary.min(axis=0), boundary.max(axis=0)
+        try:
+            check_field_size((float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])))
+        except TooLarge as exc:
+            return [("boundary", f"{exc} (the planning area is the boundary's bounding box)")]
+        return []
+    items = [(key, poly.min(axis=0), poly.max(axis=0)) for key, poly in zip(obstacle_keys, obstacles, strict=True)]
+    items += [(f"places.{name}", np.array(xy), np.array(xy)) for name, xy in places.items()]
+    if not items:
+        return []
+    lo = np.min([i[1] for i in items], axis=0) - UNBOUNDED_PAD_M
+    hi = np.max([i[2] for i in items], axis=0) + UNBOUNDED_PAD_M
+    try:
+        check_field_size((float(lo[0]), float(lo[1]), float(hi[0]), float(hi[1])))
+    except TooLarge as exc:
+        centre = np.median([0.5 * (i[1] + i[2]) for i in items], axis=0)
+        reach = [float(np.max(np.maximum(np.abs(i[1] - centre), np.abs(i[2] - centre)))) for i in items]
+        key = items[int(np.argmax(reach))][0]
+        return [(key, f"{exc} (the map has no boundary: the planning area is the bounding box of its obstacles "
+                      f"and places padded by {UNBOUNDED_PAD_M:g} m, and {key} lies farthest out)")]
+    return []
 
 
 def _wall_strips(boundary: FloatArray, thickness: float) -> list[FloatArray]:
@@ -432,8 +464,16 @@ def _wall_strips(boundary: FloatArray, thickness: float) -> list[FloatArray]:
             if not isinstance(part, shapely.Polygon) or part.area <= 1e-12:
                 continue
             if len(part.interiors):
-                tris = shapely.get_parts(shapely.constrained_delaunay_triangles(part))
-                out.extend(np.asarray(t.exterior.coords)[:-1] for t in tris)
+                rings = [np.asarray(t.exterior.coords)[:-1]
+                         for t in shapely.get_parts(shapely.constrained_delaunay_triangles(part))]
             else:
-                out.append(np.asarray(shapely.orient_polygons(part).exterior.coords)[:-1])
+                rings = [np.asarray(shapely.orient_polygons(part).exterior.coords)[:-1]]
+            for ring in rings:
+                # GEOS may leave vertices a rounding error apart, which World (the rules of
+                # map polygons) refuses as repeated: merge them, drop slivers of no width
+                gaps = np.hypot(*(np.roll(ring, -1, axis=0) - ring).T)
+                try:
+                    out.append(validate_polygon(ring[gaps >= COINCIDENT_TOL_M]).copy())
+                except PolygonError:
+                    continue
     return out

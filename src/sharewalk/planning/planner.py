@@ -40,9 +40,9 @@ from ..geometry.path import Path, Piece
 from ..models.walkers import WalkerGeometry
 from .feasibility import Feasibility, check_path, piece_joints, pose_clearance
 from .fitting import ClearanceFn, HeadingFit, comfort_cost, fit_pieces, max_abs_curvature, optimize_headings
-from .maps import MapData
+from .maps import UNBOUNDED_PAD_M, MapData, MapError
 from .params import PlannerParams
-from .roadmap import DistanceField, DistanceFn, FreeSpace, NoRoute
+from .roadmap import DistanceField, DistanceFn, FreeSpace, NoRoute, TooLarge
 from .waypoints import NoChain, resample_route, route_headings, select_waypoints
 
 FloatArray = NDArray[np.float64]
@@ -162,31 +162,49 @@ class Plan:
 
 
 # --------------------------------------------------------------------- planning
-#: Margin [m] around the obstacles, places and start of an unbounded map (no boundary)
-#: inside which the planner searches.
-UNBOUNDED_PAD_M = 5.0
-
-
 def planning_bounds(map: MapData) -> tuple[float, float, float, float]:
-    """``(xmin, ymin, xmax, ymax)`` [m] of the area the planner searches: the
-    boundary's bounds, or for an unbounded map everything padded by
-    :data:`UNBOUNDED_PAD_M`."""
-    if map.boundary_shape is not None:
-        return tuple(float(v) for v in map.boundary_shape.bounds)  # type: ignore[return-value]
-    xmin, ymin, xmax, ymax = map.bounds()
-    return xmin - UNBOUNDED_PAD_M, ymin - UNBOUNDED_PAD_M, xmax + UNBOUNDED_PAD_M, ymax + UNBOUNDED_PAD_M
+    """``(xmin, ymin, xmax, ymax)`` [m] of the area the planner searches
+    (:meth:`MapData.planning_bounds`): the boundary's bounds, or for an unbounded map
+    its obstacles and places padded by :data:`UNBOUNDED_PAD_M`."""
+    return map.planning_bounds()
 
 
 def free_space(map: MapData, inflation: float) -> FreeSpace:
     """The inflated free area of ``map`` and its roadmap for an inflation radius [m],
-    built once and cached on the map."""
-    return map.cached(("free_space", round(float(inflation), 9)), lambda: _build_free_space(map, inflation))
+    built once and cached on the map.
+
+    Raises
+    ------
+    MapError
+        At ``obstacles`` if the roadmap would exceed the planner's size limits
+        (:data:`~sharewalk.planning.roadmap.MAX_ROADMAP_SAMPLES`).
+    """
+    def build() -> FreeSpace:
+        try:
+            return _build_free_space(map, inflation)
+        except TooLarge as exc:
+            raise MapError([("obstacles", str(exc))], map.source) from None
+
+    return map.cached(("free_space", round(float(inflation), 9)), build)
 
 
 def distance_field(map: MapData) -> DistanceField:
-    """Distance field [m] of the true obstacles and walls of ``map``, cached on it."""
-    return map.cached("distance_field", lambda: DistanceField.build(list(map.obstacle_shapes), planning_bounds(map),
-                                                                    inside=map.boundary_shape))
+    """Distance field [m] of the true obstacles and walls of ``map``, cached on it.
+
+    Raises
+    ------
+    MapError
+        At ``boundary`` if the field would exceed the planner's size limits
+        (:data:`~sharewalk.planning.roadmap.MAX_FIELD_CELLS`; :func:`parse_map`
+        already refuses such maps).
+    """
+    def build() -> DistanceField:
+        try:
+            return DistanceField.build(list(map.obstacle_shapes), planning_bounds(map), inside=map.boundary_shape)
+        except TooLarge as exc:
+            raise MapError([("boundary" if map.boundary is not None else "", str(exc))], map.source) from None
+
+    return map.cached("distance_field", build)
 
 
 def prepare(map: MapData, params: PlannerParams | None = None, geometry: WalkerGeometry | None = None) -> None:
@@ -234,14 +252,20 @@ def plan_path(map: MapData, start: ArrayLike, goal: str | ArrayLike, params: Pla
     Raises
     ------
     PlanningError
-        Unknown place, start or goal inside an obstacle or outside the map, goal not
+        Unknown place, start or goal inside an obstacle or outside the map (for a map
+        without a boundary: outside the area searched, see below), goal not
         reachable, or no path meeting the clearance and curvature bounds.
+    MapError
+        If the map is too large for the planner's size limits
+        (:mod:`sharewalk.planning.roadmap`; it names the map's file).
 
     Notes
     -----
     The first call on a map builds its roadmap and distance field (:func:`prepare`).
-    On a map without a boundary the search area is the map's extent padded by
-    :data:`UNBOUNDED_PAD_M`.
+    On a map without a boundary the search area is the extent of its obstacles and
+    places padded by :data:`UNBOUNDED_PAD_M`; the start and the goal must lie inside it
+    (a start far outside would make the route, and the planner's arrays along it,
+    arbitrarily long).
     """
     t0 = time.perf_counter()
     params = params or PlannerParams()
@@ -424,6 +448,12 @@ def _goal(map: MapData, goal: str | ArrayLike) -> tuple[float, float, str, str |
 def _check_point(map: MapData, x: float, y: float, key: str) -> None:
     if not map.inside_boundary(x, y):
         raise PlanningError(key, f"({x:g}, {y:g}) is outside the boundary of map '{map.name}'")
+    if map.boundary is None:
+        xmin, ymin, xmax, ymax = planning_bounds(map)
+        if not (xmin < x < xmax and ymin < y < ymax):
+            raise PlanningError(key, f"({x:g}, {y:g}) is outside the area the planner searches on map "
+                                f"'{map.name}', which has no boundary: x in ({xmin:g}, {xmax:g}), y in "
+                                f"({ymin:g}, {ymax:g}) m, its obstacles and places padded by {UNBOUNDED_PAD_M:g} m")
     k = map.obstacle_at(x, y)
     if k is not None:
         raise PlanningError(key, f"({x:g}, {y:g}) is inside {map.obstacle_label(k)}")

@@ -36,6 +36,7 @@ from shapely.geometry.base import BaseGeometry
 
 from ..geometry.angles import wrap_angle
 from ..geometry.path import Path, Piece
+from ..geometry.polygons import PolygonError, validate_polygon
 from ..models.walkers import WalkerGeometry
 from .feasibility import Feasibility, check_path, footprint_clearance, piece_joints
 from .fitting import ClearanceFn, HeadingFit, comfort_cost, max_abs_curvature
@@ -51,7 +52,7 @@ from .planner import (
     free_space,
     record_plan,
 )
-from .roadmap import DistanceField, FreeSpace, NoRoute
+from .roadmap import DistanceField, FreeSpace, NoRoute, TooLarge
 from .waypoints import resample_route, route_headings
 
 FloatArray = NDArray[np.float64]
@@ -126,8 +127,11 @@ def replan_around(plan_or_path: Plan | Path, obstacle_polygon: ArrayLike | BaseG
         base_free = None
         map_field = None
     xmin, ymin, xmax, ymax = obstacle.bounds
-    obs_field = DistanceField.build([obstacle], (xmin - WINDOW_PAD_M, ymin - WINDOW_PAD_M,
-                                               xmax + WINDOW_PAD_M, ymax + WINDOW_PAD_M), outside=1e9)
+    try:
+        obs_field = DistanceField.build([obstacle], (xmin - WINDOW_PAD_M, ymin - WINDOW_PAD_M,
+                                                   xmax + WINDOW_PAD_M, ymax + WINDOW_PAD_M), outside=1e9)
+    except TooLarge as exc:
+        raise PlanningError("obstacle", f"too large to plan around: {exc}") from None
 
     def distance(x: FloatArray, y: FloatArray) -> FloatArray:
         d = obs_field(x, y)
@@ -185,7 +189,10 @@ def _detour(old: Path, s_w: float, s_a: float, s_b: float, obstacle: BaseGeometr
     window = shapely.box(min(bx) - WINDOW_PAD_M, min(by) - WINDOW_PAD_M, max(bx) + WINDOW_PAD_M,
                          max(by) + WINDOW_PAD_M)
     free = window if base_free is None else shapely.intersection(base_free, window)
-    space = FreeSpace.build(shapely.difference(free, obstacle_inflated), inflation)
+    try:
+        space = FreeSpace.build(shapely.difference(free, obstacle_inflated), inflation)
+    except TooLarge as exc:
+        raise PlanningError("obstacle", f"too large to plan around: {exc}") from None
     try:
         route = space.route((a[0], a[1]), (b[0], b[1]))
     except NoRoute:
@@ -278,16 +285,19 @@ def _joint_fit(path: Path, params: PlannerParams) -> tuple[FloatArray, HeadingFi
 
 
 def _obstacle(polygon: ArrayLike | BaseGeometry) -> shapely.Polygon:
-    if isinstance(polygon, shapely.Polygon):
-        poly = polygon
-    else:
-        try:
-            pts = np.asarray(polygon, dtype=float)
-        except (TypeError, ValueError):
-            raise PlanningError("obstacle", "expected a polygon: a list of [x, y] vertices [m]") from None
-        if pts.ndim != 2 or pts.shape[1] != 2 or len(pts) < 3 or not np.all(np.isfinite(pts)):
-            raise PlanningError("obstacle", "expected a polygon of at least 3 finite [x, y] vertices [m]")
-        poly = shapely.Polygon(pts)
-    if not poly.is_valid or poly.area <= 0:
-        raise PlanningError("obstacle", "the polygon is self-intersecting or has no area")
-    return poly
+    """The obstacle, validated like the polygons of maps and worlds
+    (:func:`sharewalk.geometry.validate_polygon`; a shapely polygon by its exterior,
+    and it must be valid, holes included)."""
+    given = polygon if isinstance(polygon, shapely.Polygon) else None
+    if given is not None:
+        polygon = np.asarray(given.exterior.coords) if not given.is_empty else []
+    try:
+        pts = validate_polygon(polygon)
+    except PolygonError as exc:
+        where = "" if exc.vertex is None else f"vertex {exc.vertex}: "
+        raise PlanningError("obstacle", where + exc.message) from None
+    if given is not None:
+        if not given.is_valid:
+            raise PlanningError("obstacle", f"the polygon is not valid ({shapely.is_valid_reason(given)})")
+        return given
+    return shapely.Polygon(pts)

@@ -57,12 +57,114 @@ VISIBILITY_EPS_M = 1e-6
 ROADMAP_SAMPLE_SPACING_M = 0.2
 #: Cell size [m] of the distance field (its values are within about half a cell).
 FIELD_CELL_M = 0.05
+#: Margin [m] by which the distance field's grid extends beyond the area it covers.
+FIELD_PAD_M = 1.0
 #: Nearest roadmap nodes tried when the start or goal is joined to the roadmap.
 CONNECT_CANDIDATES = (24, 200)
+
+# ------------------------------------------------------------------ size limits
+# The planner's big allocations grow with the map: the distance field with its area,
+# the roadmap with the outline of its free area. Both are estimated before anything is
+# allocated and refused above these limits (TooLarge), which bound the planner to a
+# building floor of a few hundred metres. The grid is never coarsened instead: the
+# waypoint selection adds FIELD_MARGIN_M = 3 cm to min_clearance for the field's error
+# of about half a 5 cm cell (:mod:`.waypoints`); with coarser cells that error would
+# exceed the margin (the exact check would still keep the walker safe, but reject the
+# chosen pieces and fail plans that exist), and walls thinner than a cell could fall
+# between the cell centres and vanish from the field.
+
+#: Peak memory [bytes] per cell of :meth:`DistanceField.build` (measured with
+#: tracemalloc: scipy's exact distance transform holds an int32 feature transform and
+#: float64 intermediates, 33 B per cell, plus the mask).
+FIELD_BYTES_PER_CELL = 34
+#: Largest distance field [cells]: about 425 MB (405 MiB) at the peak and 4 s to build;
+#: at 5 cm, a planning area of 300 m x 100 m or 175 m x 175 m (its grid extends 1 m
+#: beyond it). A whole plan on a 298 m x 98 m floor took 7 s and 430 MB (measured).
+MAX_FIELD_CELLS = 12_500_000
+#: Peak memory [bytes] per boundary sample of :meth:`FreeSpace.build` (measured
+#: resident memory: GEOS's Voronoi diagram, about 7 kB per sample, and the graph).
+ROADMAP_BYTES_PER_SAMPLE = 8_000
+#: Largest number of boundary samples of a roadmap: 12 km of free-area outline (the
+#: obstacles inflated by footprint radius and margin, and the walls) at 0.2 m, about
+#: 500 MB and 10 s (measured); the bundled department floor needs 1 600.
+MAX_ROADMAP_SAMPLES = 60_000
 
 
 class NoRoute(Exception):
     """No collision-free route joins the two points in the inflated free space."""
+
+
+class TooLarge(ValueError):
+    """What the planner would allocate exceeds its limits (:data:`MAX_FIELD_CELLS`,
+    :data:`MAX_ROADMAP_SAMPLES`); the message gives the estimate and the limit."""
+
+
+def format_bytes(n: float) -> str:
+    """``n`` bytes in binary units (``"425 MiB"``, ``"284 PiB"``)."""
+    for unit in ("B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"):
+        if n < 1024 or unit == "EiB":
+            return f"{n:.3g} {unit}"
+        n /= 1024
+    raise AssertionError  # pragma: no cover
+
+
+def field_shape(bounds: tuple[float, float, float, float], cell: float = FIELD_CELL_M) -> tuple[int, int]:
+    """``(ny, nx)`` of the grid :meth:`DistanceField.build` allocates over ``bounds``
+    = ``(xmin, ymin, xmax, ymax)`` [m] (padded by :data:`FIELD_PAD_M`), computed
+    without allocating.
+
+    Raises
+    ------
+    TooLarge
+        If the bounds are not finite.
+    """
+    xmin, ymin, xmax, ymax = (float(v) for v in bounds)
+    if not all(math.isfinite(v) for v in (xmin, ymin, xmax, ymax, cell)) or cell <= 0:
+        raise TooLarge(f"the distance field needs finite bounds and a positive cell, got {bounds} and {cell}")
+    x0, y0 = xmin - FIELD_PAD_M, ymin - FIELD_PAD_M
+    nx_ = int(math.ceil((xmax + FIELD_PAD_M - x0) / cell)) + 1
+    ny_ = int(math.ceil((ymax + FIELD_PAD_M - y0) / cell)) + 1
+    return ny_, nx_
+
+
+def check_field_size(bounds: tuple[float, float, float, float], cell: float = FIELD_CELL_M) -> None:
+    """Refuse a distance field over ``bounds`` [m] larger than :data:`MAX_FIELD_CELLS`.
+
+    Raises
+    ------
+    TooLarge
+        Saying the area, the cells and memory it would need, and the limit.
+    """
+    ny_, nx_ = field_shape(bounds, cell)
+    cells = nx_ * ny_
+    if cells > MAX_FIELD_CELLS:
+        w, h = bounds[2] - bounds[0], bounds[3] - bounds[1]
+        raise TooLarge(f"the planning area is {w:.4g} m x {h:.4g} m: its distance field ({cell * 100:g} cm cells) "
+                       f"would have {nx_} x {ny_} = {cells:.3g} cells and need about "
+                       f"{format_bytes(cells * FIELD_BYTES_PER_CELL)}, more than the planner's limit of "
+                       f"{MAX_FIELD_CELLS:.3g} cells ({format_bytes(MAX_FIELD_CELLS * FIELD_BYTES_PER_CELL)}, e.g. "
+                       "300 m x 100 m or 175 m x 175 m); expected one building floor: split the map")
+
+
+def check_roadmap_size(free: BaseGeometry, spacing: float = ROADMAP_SAMPLE_SPACING_M) -> None:
+    """Refuse a roadmap of ``free`` with more than :data:`MAX_ROADMAP_SAMPLES` boundary
+    samples (at most its outline over ``spacing``, plus its vertices).
+
+    Raises
+    ------
+    TooLarge
+        Saying the outline, the samples and memory it would need, and the limit.
+    """
+    outline = float(shapely.length(free.boundary)) if not free.is_empty else 0.0
+    samples = outline / spacing + int(shapely.get_num_coordinates(free))
+    if not math.isfinite(samples) or samples > MAX_ROADMAP_SAMPLES:
+        raise TooLarge(f"the walker's free area has an outline of {outline:.4g} m: its roadmap would need about "
+                       f"{samples:.3g} boundary samples ({spacing:g} m apart) and "
+                       f"{format_bytes(samples * ROADMAP_BYTES_PER_SAMPLE)}, more than the planner's limit of "
+                       f"{MAX_ROADMAP_SAMPLES:.3g} samples "
+                       f"({format_bytes(MAX_ROADMAP_SAMPLES * ROADMAP_BYTES_PER_SAMPLE)}, "
+                       f"{MAX_ROADMAP_SAMPLES * spacing / 1000:g} km of outline of the obstacles inflated by the "
+                       "footprint radius and margin, and of the walls); expected one building floor: split the map")
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,11 +189,16 @@ class DistanceField:
               inside: BaseGeometry | None = None, cell: float = FIELD_CELL_M, outside: float = 0.0) -> DistanceField:
         """Field of the ``obstacles`` and, with ``inside`` (a boundary polygon), of
         everything outside it, over ``bounds`` = ``(xmin, ymin, xmax, ymax)`` [m] padded
-        by one metre. Each obstacle is rasterized only over its bounding box."""
-        xmin, ymin, xmax, ymax = bounds
-        x0, y0 = xmin - 1.0, ymin - 1.0
-        nx_ = int(math.ceil((xmax + 1.0 - x0) / cell)) + 1
-        ny_ = int(math.ceil((ymax + 1.0 - y0) / cell)) + 1
+        by :data:`FIELD_PAD_M`. Each obstacle is rasterized only over its bounding box.
+
+        Raises
+        ------
+        TooLarge
+            If the grid would exceed :data:`MAX_FIELD_CELLS` (checked before allocating).
+        """
+        check_field_size(bounds, cell)
+        ny_, nx_ = field_shape(bounds, cell)
+        x0, y0 = float(bounds[0]) - FIELD_PAD_M, float(bounds[1]) - FIELD_PAD_M
         xs = x0 + cell * np.arange(nx_)
         ys = y0 + cell * np.arange(ny_)
         if inside is not None:
@@ -149,7 +256,15 @@ class FreeSpace:
     @classmethod
     def build(cls, free: BaseGeometry, inflation: float,
               spacing: float = ROADMAP_SAMPLE_SPACING_M) -> FreeSpace:
-        """Roadmap of the free area ``free`` (already inflated)."""
+        """Roadmap of the free area ``free`` (already inflated).
+
+        Raises
+        ------
+        TooLarge
+            If its boundary needs more than :data:`MAX_ROADMAP_SAMPLES` samples
+            (estimated from its length before anything is sampled).
+        """
+        check_roadmap_size(free, spacing)
         covering = shapely.buffer(free, VISIBILITY_EPS_M, join_style="mitre")
         shapely.prepare(covering)
         graph = nx.Graph()

@@ -48,6 +48,9 @@ BOTTLENECK_TOL_M = 0.05
 #: Cost [1/m] added per piece: among equally comfortable chains, the one with fewer
 #: waypoints.
 PIECE_COST = 1e-3
+#: Clearance samples evaluated at once when the candidate pieces are checked (about
+#: 50 MB of temporaries; the candidates of a long route are checked in chunks).
+CHUNK_SAMPLES = 1 << 19
 
 
 class NoChain(Exception):
@@ -115,9 +118,13 @@ def select_waypoints(nodes: FloatArray, headings: FloatArray, clearance: Clearan
     m = len(nodes)
     node_clear = clearance(nodes[:, 0], nodes[:, 1], headings)
     reach = max(1, int(round(MAX_PIECE_M / NODE_SPACING_M)))
-    # every candidate piece (i, j), i < j <= i + reach, evaluated in one batch
-    ii, jj = np.nonzero(np.triu(np.ones((m, m), dtype=bool), 1) & ~np.triu(np.ones((m, m), dtype=bool), reach + 1))
-    # (row-major order: sorted by i, which the dynamic programming below relies on)
+    # every candidate piece (i, j), i < j <= i + reach (O(m reach) memory, not m^2: routes
+    # across a large building have thousands of nodes)
+    ii = np.repeat(np.arange(m, dtype=np.intp), reach)
+    jj = ii + np.tile(np.arange(1, reach + 1, dtype=np.intp), m)
+    keep = jj < m
+    ii, jj = ii[keep], jj[keep]
+    # (sorted by i, then j, which the dynamic programming below relies on)
     k0, dk, length = hermite_terms(nodes[ii, 0], nodes[ii, 1], headings[ii], nodes[jj, 0], nodes[jj, 1], headings[jj])
     curv_ok = (np.maximum(np.abs(k0), np.abs(k0 + dk * length)) <= params.max_curvature) & (length > 0)
     # required clearance: the route's bottleneck between i and j (running minima)
@@ -132,9 +139,12 @@ def select_waypoints(nodes: FloatArray, headings: FloatArray, clearance: Clearan
     sel = np.flatnonzero(curv_ok)
     if len(sel):
         n = max(2, int(math.ceil(float(np.max(length[sel])) / CHECK_SPACING_M)) + 1)
-        x, y, th = sample_pieces(nodes[ii[sel], 0], nodes[ii[sel], 1], headings[ii[sel]], k0[sel], dk[sel],
-                                 length[sel], n)
-        feasible[sel] = np.min(clearance(x, y, th), axis=1) >= required[sel]
+        rows = max(1, CHUNK_SAMPLES // n)  # in chunks of rows: bounded memory, the same values
+        for lo in range(0, len(sel), rows):
+            part = sel[lo:lo + rows]
+            x, y, th = sample_pieces(nodes[ii[part], 0], nodes[ii[part], 1], headings[ii[part]], k0[part], dk[part],
+                                     length[part], n)
+            feasible[part] = np.min(clearance(x, y, th), axis=1) >= required[part]
     piece_cost = comfort_terms(k0, dk, length, params.jerk_weight) + PIECE_COST
     # dynamic programming in route order (candidates are sorted by i)
     cost = np.full(m, math.inf)
