@@ -485,11 +485,14 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
         if mc is not None:
             map_data = _load_map_section(mc, source, problems)
             polygons = list(mc.obstacles or ())
+            labels = [f"obstacle {i}" for i in range(len(polygons))]  # under the key map.obstacles
             if map_data is not None:
-                polygons = map_data.obstacle_polygons() + polygons
+                known = map_data.obstacle_polygons()
+                polygons = known + polygons
+                labels = [f"the map's obstacle or wall {i}" for i in range(len(known))] + labels
             if polygons:
                 try:
-                    world = World(polygons)
+                    world = World(polygons, labels=labels)
                 except ValueError as exc:
                     problems.append(("map.obstacles", str(exc)))
 
