@@ -125,3 +125,19 @@ def test_defect_9_params_lists_the_path_and_map_keys(capsys):
     for key in [("path", "waypoints"), ("path", "plan_to"), ("path", "start_heading_deg"), ("path", "spacing_m"),
                 ("map", "file"), ("map", "name"), ("map", "obstacles"), ("faults", "encoder_dropout_probability")]:
         assert key in keys, key
+
+
+def test_defect_7_a_deeply_nested_map_file_is_an_input_error(tmp_path, capsys):
+    f = tmp_path / "deep.toml"
+    f.write_text("a = " + "[" * 5000 + "]" * 5000 + "\n")
+    assert main(["plan", str(f), "--from", "0,0,0", "--to", "1,1"]) == 2
+    assert "nested too deeply" in " ".join(capsys.readouterr().err.split())
+
+
+def test_a_run_shorter_than_one_step_is_an_input_error():
+    """Found by the campaign: duration_s = 2.2e-16 simulated no step and the CLI crashed
+    on the empty run (exit 1)."""
+    d = copy.deepcopy(BASE)
+    d["sim"]["duration_s"] = 2.220446049250313e-16
+    with pytest.raises(ScenarioError, match="sim.duration_s: .*shorter than one step"):
+        parse_scenario(d)

@@ -262,6 +262,8 @@ def load_map(path: str | FsPath) -> MapData:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise MapError([("", f"not valid TOML: {exc}")], str(p)) from None
+    except RecursionError:
+        raise MapError([("", "not valid TOML: arrays or tables nested too deeply")], str(p)) from None
     return parse_map(data, source=str(p))
 
 

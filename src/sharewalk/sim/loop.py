@@ -76,6 +76,9 @@ class SimSettings:
 
     def __post_init__(self) -> None:
         validate(self)
+        if self.steps < 1:
+            raise ParameterError("duration", f"{self.duration:g} s is shorter than one step (dt = {self.dt:g} s); "
+                                 "expected at least one step")
         if self.steps > MAX_STEPS:
             raise ParameterError("duration", f"{self.duration:g} s at dt = {self.dt:g} s is {self.steps:,} steps; "
                                  f"at most {MAX_STEPS:,} are simulated: shorten duration or raise dt")
