@@ -1,4 +1,7 @@
-"""Small closed-loop drivers shared by the tests (no simulator involved)."""
+"""Small closed-loop drivers shared by the tests (no simulator involved), and a TOML writer."""
+
+import json
+import math
 
 import numpy as np
 
@@ -26,4 +29,28 @@ def closed_loop(law, path, pose, v_of_t, t_end, dt=0.007, state=None):
         x, y, th = unicycle_step(x, y, th, v, cmd.omega, dt)
     out = {k: np.array([r[k] for r in rows]) for k in rows[0]}
     out["final"] = (x, y, th, state)
+    return out
+
+
+def toml_value(v) -> str:
+    """A TOML value for a Python bool, number (NaN and infinity too), string, list or dict."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return "nan" if math.isnan(v) else ("inf" if v == math.inf else "-inf" if v == -math.inf else repr(v))
+    if isinstance(v, (int, str)):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(toml_value(x) for x in v) + "]"
+    if isinstance(v, dict):
+        return "{" + ", ".join(f"{json.dumps(k)} = {toml_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(type(v))
+
+
+def to_toml(d: dict, prefix: str = "") -> str:
+    """A scenario dict as TOML text: scalars first, then one table per nested dict."""
+    out = "".join(f"{json.dumps(k)} = {toml_value(v)}\n" for k, v in d.items() if not isinstance(v, dict))
+    for k, v in d.items():
+        if isinstance(v, dict):
+            out += f"\n[{prefix}{json.dumps(k)}]\n" + to_toml(v, f"{prefix}{json.dumps(k)}.")
     return out

@@ -7,6 +7,8 @@ import pytest
 from sharewalk.cli import main
 from sharewalk.experiments import EXPERIMENTS, run_experiment, write_experiment
 
+pytestmark = pytest.mark.slow  # whole experiments (tens of seconds): left out by -m 'not slow'
+
 
 @pytest.fixture(scope="module")
 def controllers():

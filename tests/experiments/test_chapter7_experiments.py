@@ -8,6 +8,8 @@ import pytest
 
 from sharewalk.experiments import EXPERIMENTS, write_experiment
 
+pytestmark = pytest.mark.slow  # whole experiments (tens of seconds): left out by -m 'not slow'
+
 
 @pytest.fixture(scope="module")
 def users():

@@ -19,6 +19,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from helpers import to_toml
 from sharewalk.cli import main
 from sharewalk.sim.scenario import describe_keys, parameter_groups
 
@@ -99,28 +100,6 @@ def scenarios(draw):
         d[draw(st.sampled_from(["sim", "path", "vehicle", "user", "controller", "faults", "nonsense"]))] = \
             draw(scalars)
     return d
-
-
-def toml_value(v) -> str:
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, float):
-        return "nan" if math.isnan(v) else ("inf" if v == math.inf else "-inf" if v == -math.inf else repr(v))
-    if isinstance(v, (int, str)):
-        return json.dumps(v)
-    if isinstance(v, list):
-        return "[" + ", ".join(toml_value(x) for x in v) + "]"
-    if isinstance(v, dict):
-        return "{" + ", ".join(f"{json.dumps(k)} = {toml_value(x)}" for k, x in v.items()) + "}"
-    raise TypeError(type(v))
-
-
-def to_toml(d: dict, prefix: str = "") -> str:
-    out = "".join(f"{json.dumps(k)} = {toml_value(v)}\n" for k, v in d.items() if not isinstance(v, dict))
-    for k, v in d.items():
-        if isinstance(v, dict):
-            out += f"\n[{prefix}{json.dumps(k)}]\n" + to_toml(v, f"{prefix}{json.dumps(k)}.")
-    return out
 
 
 def check_run(d: dict, capsys) -> int:

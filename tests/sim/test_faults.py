@@ -2,11 +2,13 @@
 NaN reaches an actuator, and the metrics count the faults and the releases."""
 
 import copy
+import json
 
 import numpy as np
 import pytest
 
 import sharewalk
+from helpers import to_toml
 from sharewalk.cli import demo_scenario, main
 from sharewalk.sim.faults import FaultParams
 from sharewalk.sim.scenario import ScenarioError, parse_scenario
@@ -96,15 +98,7 @@ def test_fault_keys_are_validated_and_run_from_the_cli(tmp_path, capsys):
     d["sim"]["duration_s"] = 3.0
     lines = ["[faults]", "encoder_dropout_probability = 0.1", "stuck_brake_at_s = 1.0"]
     text = (tmp_path / "base.toml")
-    import json
-
-    def toml(table: dict, prefix: str = "") -> str:
-        out = "".join(f"{k} = {json.dumps(v)}\n" for k, v in table.items() if not isinstance(v, dict))
-        for k, v in table.items():
-            if isinstance(v, dict):
-                out += f"\n[{prefix}{k}]\n" + toml(v, f"{prefix}{k}.")
-        return out
-    text.write_text(toml(d) + "\n" + "\n".join(lines) + "\n")
+    text.write_text(to_toml(d) + "\n" + "\n".join(lines) + "\n")
     assert main(["run", str(text), "--json", "--out", str(tmp_path / "o")]) == 0
     m = json.loads(capsys.readouterr().out)
     assert m["faulty_observations"] == m["fault_releases"] > 0 and m["nonfinite_commands"] == 0
