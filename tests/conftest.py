@@ -29,7 +29,9 @@ def campaign():
     """Counts of outcomes per campaign, written to ``$SHAREWALK_CAMPAIGN_OUT`` (JSON) at
     the end of the session when that variable is set (``tools/campaign.py`` reads it)."""
     counts: dict[str, Counter] = {}
-    yield lambda name, outcome: counts.setdefault(name, Counter()).update([outcome])
+    def record(name: str, outcome: str, count: int = 1) -> None:
+        counts.setdefault(name, Counter())[outcome] += count
+    yield record
     out = os.environ.get("SHAREWALK_CAMPAIGN_OUT")
     if out:
         with open(out, "w", encoding="utf-8") as fh:

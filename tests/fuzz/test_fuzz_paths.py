@@ -35,8 +35,11 @@ waypoint_sets = st.integers(3, 12).flatmap(
     lambda n: st.lists(st.tuples(st.floats(-10, 10), st.floats(-10, 10)), min_size=n, max_size=n))
 
 
-def _settings(examples, default):
-    return settings(max_examples=examples or default, deadline=None, derandomize=examples is None,
+def _settings(examples, default, share=1):
+    """``examples`` (``--fuzz-examples``) divided by ``share`` (simulations take seconds
+    each: they run a tenth as many), or ``default`` in the normal run (derandomized)."""
+    n = default if examples is None else max(1, examples // share)
+    return settings(max_examples=n, deadline=None, derandomize=examples is None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 
 
@@ -51,8 +54,9 @@ def test_random_waypoint_sets_give_a_path_or_a_path_error(fuzz_examples, campaig
             return
         campaign("waypoint sets", "path")
         assert np.isfinite(p.length) and p.length > 0
-        for x, y in pts:  # the spline passes through the waypoints
-            assert float(p.project(x, y).distance) < 1e-5
+        # the spline passes through the waypoints: piece k starts at waypoint k, the last ends at the last
+        starts = np.array([[piece.x0, piece.y0] for piece in p.pieces] + [list(p.pieces[-1].end_pose()[:2])])
+        assert np.allclose(starts, np.asarray(pts, dtype=float), atol=1e-6)
     run()
 
 
@@ -77,8 +81,9 @@ print(paths, errors)
     proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=1800)
     assert proc.returncode == 0, (proc.returncode, proc.stderr[-2000:])  # negative: ended by a signal
     paths, errors = map(int, proc.stdout.split())
-    campaign("waypoint sets (child process)", "path")  # one row: the counts below
-    campaign("waypoint sets (child process)", f"{paths} paths, {errors} PathError, 0 signals")
+    campaign("waypoint sets (child process)", "path", paths)
+    campaign("waypoint sets (child process)", "PathError", errors)
+    campaign("waypoint sets (child process)", "ended by a signal", 0)
     assert paths + errors == n
 
 
@@ -112,7 +117,7 @@ def test_braked_walkers_turn_only_at_plus_minus_v_over_r(fuzz_examples, campaign
     walker = BrakedWalker()
     radius = walker.geometry.axle_length / 2
 
-    @_settings(fuzz_examples, 8)
+    @_settings(fuzz_examples, 8, share=10)
     @given(starts(3), st.integers(0, 2**32 - 1), st.floats(0.0, 1.5))
     def run(pose, seed, bias):
         user = SimulatedUser(PATH, OscillatingSpeed(), DriftSteering(bias=bias))
@@ -131,7 +136,7 @@ def test_braked_walkers_turn_only_at_plus_minus_v_over_r(fuzz_examples, campaign
 def test_simulated_passivity_never_drives_a_wheel_faster_than_the_user(fuzz_examples, campaign):
     walker = DiffDriveWalker()
 
-    @_settings(fuzz_examples, 6)
+    @_settings(fuzz_examples, 6, share=10)
     @given(starts(3), st.integers(0, 2**32 - 1), st.floats(0.3, 1.3), st.floats(0.0, 0.6))
     def run(pose, seed, pace, bias):
         ctrl = SimulatedPassivity(PATH, PassivityParams(), axle_length=walker.geometry.axle_length)
@@ -148,7 +153,7 @@ def test_simulated_passivity_never_drives_a_wheel_faster_than_the_user(fuzz_exam
 def test_a_batch_equals_single_runs(fuzz_examples, campaign):
     walker = DiffDriveWalker()
 
-    @_settings(fuzz_examples, 3)
+    @_settings(fuzz_examples, 3, share=20)
     @given(starts(3), st.integers(0, 2**32 - 1))
     def run(pose, seed):
         ctrl = SimulatedPassivity(PATH, PassivityParams(), axle_length=walker.geometry.axle_length)
