@@ -64,14 +64,18 @@ points = st.lists(st.lists(st.floats(-30, 30, allow_nan=False), min_size=2, max_
 
 @st.composite
 def values_for(draw, row: dict):
+    """Three draws in four are valid-looking (inside the key's range, or its default), so
+    that valid runs are fuzzed too; the fourth is anything."""
     rng = row.get("range")
-    choices = [scalars]
+    if draw(st.integers(0, 3)) == 0:
+        return draw(scalars if not isinstance(row["default"], str) else st.one_of(scalars, st.text(max_size=12)))
     if rng and rng.get("low") is not None and rng.get("high") is not None:
-        choices.append(st.floats(rng["low"], rng["high"]))
-        choices.append(st.sampled_from([rng["low"], rng["high"]]))
-    if isinstance(row["default"], str):
-        choices.append(st.text(max_size=12))
-    return draw(st.one_of(*choices))
+        value = draw(st.one_of(st.floats(rng["low"], rng["high"]), st.sampled_from([rng["low"], rng["high"]])))
+        default = row["default"]
+        return int(value) if isinstance(default, int) and not isinstance(default, bool) else value
+    if isinstance(row["default"], bool):
+        return draw(st.booleans())
+    return row["default"] if row["default"] is not None else draw(scalars)
 
 
 @st.composite

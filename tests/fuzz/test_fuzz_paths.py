@@ -89,7 +89,14 @@ print(paths, errors)
 
 def test_random_obstacles_give_a_world_or_a_value_error(fuzz_examples, campaign):
     coordinate = st.one_of(st.floats(-20, 20), st.sampled_from([0.0, 1e6, -1e15, float("nan"), float("inf")]))
-    polygon = st.lists(st.tuples(coordinate, st.floats(-20, 20)), min_size=0, max_size=7)
+    anything = st.lists(st.tuples(coordinate, st.floats(-20, 20)), min_size=0, max_size=7)
+    # star-shaped polygons around a centre: mostly valid, sometimes tiny or degenerate
+    star = st.builds(lambda c, r, a: [(c[0] + ri * np.cos(ai), c[1] + ri * np.sin(ai))
+                                      for ri, ai in zip(r, np.sort(a), strict=False)],
+                     st.tuples(st.floats(-15, 15), st.floats(-15, 15)),
+                     st.lists(st.floats(0.0, 3.0), min_size=3, max_size=8),
+                     st.lists(st.floats(0.0, 2 * np.pi), min_size=3, max_size=8))
+    polygon = st.one_of(anything, star, star)
 
     @_settings(fuzz_examples, 60)
     @given(st.lists(polygon, min_size=0, max_size=4))

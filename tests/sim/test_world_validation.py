@@ -131,3 +131,12 @@ def test_wall_strips_of_valid_maps_pass_world_validation():
     inside = shapely.Polygon(boundary)
     for x, y in [(-0.4, -0.2), (0.3, 0.4), (-0.5, 0.0)]:
         assert world.distance(x, y) == pytest.approx(inside.exterior.distance(shapely.Point(x, y)), abs=1e-9)
+
+
+def test_coordinates_near_1e_minus_160_do_not_make_shapely_warn():
+    """Found by the reliability campaign: GEOS divided by zero (RuntimeWarning) on a vertex
+    at 1e-162 m; such coordinates are 0 (pytest turns warnings into errors)."""
+    polys = [[(0.0, 0.0), (0.5, 0.0), (0.5403023058681398, 0.8414709848078965)],
+             [(1.0, 0.0), (0.5403023058681398, 0.8414709848078965), (1.2325706855800004e-162, 1.9196151069054813e-162)]]
+    d = World(polys).distance(np.array([0.0, 3.0]), np.array([0.0, -2.0]))
+    assert d[0] == 0.0 and d[1] == pytest.approx(np.hypot(2.0, 2.0))

@@ -44,6 +44,10 @@ MAX_COORDINATE_M = 1e6
 COINCIDENT_TOL_M = 1e-9
 #: Polygons with an area at most this [m^2] have no area.
 MIN_AREA_M2 = 1e-12
+#: Coordinates smaller than this [m] are 0: far below any tolerance, and GEOS divides by
+#: zero on squared distances of numbers near 1e-160 (a RuntimeWarning found by the
+#: reliability campaign).
+ZERO_COORDINATE_M = 1e-12
 
 
 class PolygonError(ValueError):
@@ -66,7 +70,7 @@ def _is_number(v: Any) -> bool:
 
 def validate_point(value: Any) -> tuple[float, float]:
     """``(x, y)`` [m] of a point given as two real numbers, finite and within
-    :data:`MAX_COORDINATE_M`.
+    :data:`MAX_COORDINATE_M`; coordinates below :data:`ZERO_COORDINATE_M` become 0.
 
     Raises
     ------
@@ -82,7 +86,7 @@ def validate_point(value: Any) -> tuple[float, float]:
     if max(abs(x), abs(y)) > MAX_COORDINATE_M:
         raise PolygonError(f"expected coordinates within +-{MAX_COORDINATE_M:g} m of the origin (one building's "
                            f"frame; shift a georeferenced map to a local origin), got {_show(value)}")
-    return x, y
+    return (0.0 if abs(x) < ZERO_COORDINATE_M else x), (0.0 if abs(y) < ZERO_COORDINATE_M else y)
 
 
 def validate_polygon(value: Any) -> FloatArray:
