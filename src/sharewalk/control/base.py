@@ -1,4 +1,4 @@
-"""The controller contract shared by every strategy.
+"""The controller contract shared by every strategy, and its guards.
 
 A controller is a small object built from a path and a frozen parameter dataclass. It
 has no I/O and no globals; all its memory is the explicit ``state`` it returns:
@@ -7,81 +7,21 @@ has no I/O and no globals; all its memory is the explicit ``state`` it returns:
 * ``step(state, observation, dt) -> (state, command)``
 
 Arrays have a leading batch axis of length ``B``, so the same code steps one walker in a
-7 ms real-time loop or ten thousand Monte Carlo walkers at once.
+7 ms real-time loop or ten thousand Monte Carlo walkers at once. The data types and the
+:class:`Controller` protocol live in :mod:`sharewalk.contract` (re-exported here); this
+module holds the guards every strategy applies (:func:`sanitize`, :func:`guarded`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import dataclass, field
-from typing import Any, NamedTuple, Protocol
-
 import numpy as np
 from numpy.typing import NDArray
 
+from ..contract import Command, Controller, ControllerBase, Observation
+
+__all__ = ["Command", "Controller", "ControllerBase", "Observation", "guarded", "sanitize"]
+
 FloatArray = NDArray[np.float64]
-
-
-class Observation(NamedTuple):
-    """What a controller sees at one control step (batch-first arrays, SI units).
-
-    ``x``, ``y`` [m] and ``theta`` [rad] are the pose used for control: the truth in
-    simulation, or an estimator's output (then ``covariance`` holds the (B, 3, 3) pose
-    covariance of (3.1)). ``v`` [m/s] and ``omega`` [rad/s] are the measured forward and
-    angular velocities (odometry). Walkers with a steering column also report the
-    measured virtual steering angle ``phi`` [rad] and its rate ``phi_rate`` [rad/s]
-    (steering encoders, (7.1) and (7.8)); they are ``None`` for other walkers.
-    ``actuated`` is 1 where the walker's drive motors moved it during the last step (the
-    drives' own feedback, which lags the commands by any actuation delay), ``None`` when
-    the walker has no such motors or before the first step.
-    """
-
-    t: float
-    x: FloatArray
-    y: FloatArray
-    theta: FloatArray
-    v: FloatArray
-    omega: FloatArray
-    covariance: FloatArray | None = None
-    phi: FloatArray | None = None
-    phi_rate: FloatArray | None = None
-    actuated: FloatArray | None = None
-
-
-@dataclass(frozen=True, slots=True)
-class Command:
-    """What a controller asks of the walker at one step.
-
-    Attributes
-    ----------
-    authority : (B,) float in [0, 1]
-        Share of the control authority the robot takes (sharp allocation: 0 or 1). With
-        authority 0 the walker is passive and the user alone moves it.
-    omega : (B,) float
-        Requested angular velocity [rad/s], meaningful where ``authority > 0`` for
-        walkers that can impose it (unicycle, differential drive).
-    curvature : (B,) float or None
-        Requested path curvature ``omega / v`` [1/m] when the law is linear in ``v``
-        (law (6.2)); steering walkers use it to avoid the ``v -> 0`` singularity.
-    actuators : mapping of name to (B,) array
-        Device commands (for example ``"brake"``: -1 right wheel blocked, 0 free, +1
-        left wheel blocked), for walkers and devices that consume them.
-    signals : mapping of name to (B,) array
-        Internal quantities worth logging (``e_theta``, ``l_y``, hybrid states ``q``...).
-    """
-
-    authority: FloatArray
-    omega: FloatArray
-    curvature: FloatArray | None = None
-    actuators: Mapping[str, FloatArray] = field(default_factory=dict)
-    signals: Mapping[str, FloatArray] = field(default_factory=dict)
-
-    @staticmethod
-    def passive(batch: int, devices: tuple[str, ...] = ()) -> Command:
-        """The command of an inactive robot: no authority, no request, every named device
-        (brakes, bracelets...) released."""
-        z = np.zeros(batch)
-        return Command(authority=z, omega=z, actuators={name: z for name in devices})
 
 
 #: Largest |x|, |y| [m] and |v| [m/s] an observation may report; beyond, it is a glitch.
@@ -131,16 +71,3 @@ def guarded(omega: FloatArray, authority: FloatArray, valid: NDArray[np.bool_] |
     if curvature is not None:
         curvature = np.where(ok, curvature, 0.0)
     return np.where(ok, omega, 0.0), np.where(ok, authority, 0.0), curvature
-
-
-class Controller(Protocol):
-    """Structural type of every strategy (see the module docstring)."""
-
-    #: Device commands the strategy emits, for checking walker compatibility.
-    actuators: tuple[str, ...]
-    #: Whether the strategy requests an angular velocity the walker must impose.
-    imposes_omega: bool
-
-    def init(self, batch: int, observation: Observation | None = None) -> Any: ...
-
-    def step(self, state: Any, observation: Observation, dt: float) -> tuple[Any, Command]: ...

@@ -1,0 +1,205 @@
+"""The contract between the parts of a simulation or of a robot's control loop.
+
+The loop (:func:`sharewalk.sim.simulate_walkers`, or a robot's 7 ms loop) needs a few
+things from each part; they are declared here, as :class:`typing.Protocol` classes, and
+nowhere found by ``getattr`` or by the name of a vehicle:
+
+* a :class:`Controller` (every strategy) turns an :class:`Observation` into a
+  :class:`Command`;
+* a :class:`WalkerPlant` combines the user's intent with the command and reports what it
+  measured (:meth:`WalkerPlant.observe` builds the observation its sensors give);
+* a :class:`User` (a simulated person) decides what they do from the truth and the cues
+  they feel;
+* an :class:`Estimator` (localization) gives the pose the controller sees.
+
+Parts may inherit the small base classes that hold the defaults (:class:`ControllerBase`)
+or declare every attribute themselves; :mod:`sharewalk.testing` checks any of them, the
+way Gymnasium's ``check_env`` checks an environment.
+
+This module is the bottom of the package: ``models``, ``users``, ``control`` and ``sim``
+all import it, and it imports nothing of theirs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple, Protocol, runtime_checkable
+
+import numpy as np
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+
+class Observation(NamedTuple):
+    """What a controller sees at one control step (batch-first arrays, SI units).
+
+    ``x``, ``y`` [m] and ``theta`` [rad] are the pose used for control: the truth in
+    simulation, or an estimator's output (then ``covariance`` holds the (B, 3, 3) pose
+    covariance of (3.1)). ``v`` [m/s] and ``omega`` [rad/s] are the measured forward and
+    angular velocities (odometry). Walkers with a steering column also report the
+    measured virtual steering angle ``phi`` [rad] and its rate ``phi_rate`` [rad/s]
+    (steering encoders, (7.1) and (7.8)); they are ``None`` for other walkers.
+    ``actuated`` is 1 where the walker's drive motors moved it during the last step (the
+    drives' own feedback, which lags the commands by any actuation delay), ``None`` when
+    the walker has no such motors or before the first step.
+    """
+
+    t: float
+    x: FloatArray
+    y: FloatArray
+    theta: FloatArray
+    v: FloatArray
+    omega: FloatArray
+    covariance: FloatArray | None = None
+    phi: FloatArray | None = None
+    phi_rate: FloatArray | None = None
+    actuated: FloatArray | None = None
+
+
+@dataclass(frozen=True, slots=True)
+class Command:
+    """What a controller asks of the walker at one step.
+
+    Attributes
+    ----------
+    authority : (B,) float in [0, 1]
+        Share of the control authority the robot takes (sharp allocation: 0 or 1). With
+        authority 0 the walker is passive and the user alone moves it.
+    omega : (B,) float
+        Requested angular velocity [rad/s], meaningful where ``authority > 0`` for
+        walkers that can impose it (unicycle, differential drive).
+    curvature : (B,) float or None
+        Requested path curvature ``omega / v`` [1/m] when the law is linear in ``v``
+        (law (6.2)); steering walkers use it to avoid the ``v -> 0`` singularity.
+    actuators : mapping of name to (B,) array
+        Device commands (for example ``"brake"``: -1 right wheel blocked, 0 free, +1
+        left wheel blocked), for walkers and devices that consume them.
+    signals : mapping of name to (B,) array
+        Internal quantities worth logging (``e_theta``, ``l_y``, hybrid states ``q``...).
+    """
+
+    authority: FloatArray
+    omega: FloatArray
+    curvature: FloatArray | None = None
+    actuators: Mapping[str, FloatArray] = field(default_factory=dict)
+    signals: Mapping[str, FloatArray] = field(default_factory=dict)
+
+    @staticmethod
+    def passive(batch: int, devices: tuple[str, ...] = ()) -> Command:
+        """The command of an inactive robot: no authority, no request, every named device
+        (brakes, bracelets...) released."""
+        z = np.zeros(batch)
+        return Command(authority=z, omega=z, actuators={name: z for name in devices})
+
+
+@runtime_checkable
+class Controller(Protocol):
+    """Structural type of every strategy: ``init(batch, observation=None) -> state`` and
+    ``step(state, observation, dt) -> (state, Command)``, plus what the loop must know.
+
+    Attributes
+    ----------
+    actuators : tuple of str
+        Device commands the strategy emits that the walker consumes (``"brake"``,
+        ``"motor_right"``...): a walker lacking one cannot run the strategy.
+    cues : tuple of str
+        Device commands the *user* feels (``"bracelet"``): they skip the walker's
+        actuation delay and reach the simulated user.
+    imposes_omega : bool
+        Whether the strategy requests an angular velocity the walker must impose.
+    step_metrics : tuple of str
+        Per-step metric accumulators the loop runs for it (``"passivity"``, ``"steering"``:
+        :func:`sharewalk.metrics.core.step_metric_classes`).
+    plot_thresholds : mapping of str to float
+        Thresholds drawn on the error plots (name -> value [rad]).
+    approach_gain : float or None
+        ``k`` of its approaching angle (4.10), used for the logged static-frame ``e_theta``
+        (``None``: the loop's default, :data:`sharewalk.control.approach.DEFAULT_APPROACH_GAIN`).
+    """
+
+    actuators: tuple[str, ...]
+    cues: tuple[str, ...]
+    imposes_omega: bool
+    step_metrics: tuple[str, ...]
+    plot_thresholds: Mapping[str, float]
+    approach_gain: float | None
+
+    def init(self, batch: int, observation: Observation | None = None) -> Any: ...
+
+    def step(self, state: Any, observation: Observation, dt: float) -> tuple[Any, Command]: ...
+
+
+class ControllerBase:
+    """Defaults of the :class:`Controller` attributes: no devices, no cues, no imposed
+    ``omega``, no step metrics, no thresholds; ``approach_gain`` from the strategy's
+    ``params`` when they have one (else ``None``)."""
+
+    actuators: tuple[str, ...] = ()
+    cues: tuple[str, ...] = ()
+    imposes_omega: bool = False
+    step_metrics: tuple[str, ...] = ()
+    params: Any = None
+
+    @property
+    def plot_thresholds(self) -> Mapping[str, float]:
+        return {}
+
+    @property
+    def approach_gain(self) -> float | None:
+        gain = getattr(self.params, "approach_gain", None)  # a params field, declared or not
+        return None if gain is None else float(gain)
+
+
+@runtime_checkable
+class WalkerPlant(Protocol):
+    """Structural type of a walker plant (:mod:`sharewalk.models.walkers`).
+
+    ``init(pose, seed, walker_offset) -> state``; ``step(state, intent, command, dt) ->
+    (state, motion)``; ``observe(state, t, v, omega, actuated)`` is the observation its
+    own sensors give a controller (the pose comes from the localization in a real loop);
+    ``plots`` names the figure kinds its logs support (``"wheels"``, ``"steering"``).
+    """
+
+    name: str
+    actuators: tuple[str, ...]
+    motor_commands: tuple[str, ...]
+    imposes_omega: bool
+    has_steering_column: bool
+    plots: tuple[str, ...]
+
+    def init(self, pose: Any, seed: Any = 0, walker_offset: int = 0) -> Any: ...
+
+    def step(self, state: Any, intent: Any, command: Command, dt: float) -> tuple[Any, Any]: ...
+
+    def observe(self, state: Any, t: float, v: FloatArray, omega: FloatArray,
+                actuated: FloatArray | None = None) -> Observation: ...
+
+
+@runtime_checkable
+class User(Protocol):
+    """Structural type of a simulated person: ``init(batch, seed, observation,
+    walker_offset)`` and ``step(state, observation, dt, cues) -> (state, intent)``;
+    ``acts_on`` is ``"omega"`` (they steer the walker's turning) or ``"torque"`` (they
+    push a steering column, §7.5)."""
+
+    acts_on: str
+
+    def init(self, batch: int, seed: Any, observation: Observation, walker_offset: int = 0) -> Any: ...
+
+    def step(self, state: Any, observation: Observation, dt: float,
+             cues: Mapping[str, FloatArray]) -> tuple[Any, Any]: ...
+
+
+@runtime_checkable
+class Estimator(Protocol):
+    """Structural type of a localization: ``init(batch, pose, seed, walker_offset)``,
+    ``step(state, motion, dt)`` and ``observe(state, t, v, omega)`` (the pose the
+    controller sees, with its covariance)."""
+
+    def init(self, batch: int, pose: Any, seed: Any, walker_offset: int = 0) -> Any: ...
+
+    def step(self, state: Any, motion: Any, dt: float) -> Any: ...
+
+    def observe(self, state: Any, t: float, v: FloatArray, omega: FloatArray) -> Observation: ...
