@@ -20,7 +20,7 @@ expressions; run the file to print them, with the check against the printed (7.1
     .venv/bin/python tools/derive_steering.py
 
 sympy is needed only here and in the tests that call :func:`derive`; the library's
-numpy code (``sharewalk.control.stiffness``) was written out from these expressions.
+numpy code (``sharewalk.control.steering_laws``) was written out from these expressions.
 """
 
 from __future__ import annotations

@@ -41,18 +41,24 @@ class TanhApproach:
 
     def ddelta(self, l: ArrayLike) -> FloatArray:
         """``d delta / dl`` [rad/m]."""
-        t = np.tanh(self.k * np.asarray(l, dtype=float))
-        return -0.5 * np.pi * self.k * (1.0 - t * t)
+        return self.derivatives(l)[1]
 
     def d2delta(self, l: ArrayLike) -> FloatArray:
         """``d^2 delta / dl^2`` [rad/m^2]."""
+        return self.derivatives(l)[2]
+
+    def derivatives(self, l: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """``(delta(l), delta'(l), delta''(l))`` [rad, rad/m, rad/m^2] sharing one ``tanh``
+        (the terms of (5.6) and (7.11); the one implementation of (4.10) and its
+        derivatives)."""
         t = np.tanh(self.k * np.asarray(l, dtype=float))
-        return np.pi * self.k * self.k * (1.0 - t * t) * t
+        sech2 = 1.0 - t * t
+        return -0.5 * np.pi * t, -0.5 * np.pi * self.k * sech2, np.pi * self.k * self.k * sech2 * t
 
     def delta_and_slope(self, l: FloatArray) -> tuple[FloatArray, FloatArray]:
-        """``(delta(l), delta'(l))`` sharing one ``tanh`` (the control-loop fast path)."""
-        t = np.tanh(self.k * l)
-        return -0.5 * np.pi * t, -0.5 * np.pi * self.k * (1.0 - t * t)
+        """``(delta(l), delta'(l))`` of :meth:`derivatives`."""
+        delta, slope, _ = self.derivatives(l)
+        return delta, slope
 
     def inverse(self, angle: ArrayLike) -> FloatArray:
         """``delta^-1(angle)`` [m] for ``|angle| < pi/2``."""

@@ -33,10 +33,10 @@ from numpy.typing import NDArray
 
 from .._params import ParameterError, param, validate
 from ..geometry.angles import wrap_angle
-from ..geometry.frenet import advance_abscissa
+from ..geometry.frenet import advance_abscissa, dynamic_frame_rates, frame_velocity
 from ..geometry.path import Path
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
-from .base import Command, Observation, sanitize
+from .base import Command, ControllerBase, Observation, sanitize
 from .hybrid import sharp_switch
 from .laws import frame_signals, frame_terms, initial_abscissa
 
@@ -192,7 +192,7 @@ class BrakingHapticParams:
         return 0.5 * (self.haptic_theta_q2 + self.theta_q1) if self.epsilon_q is None else self.epsilon_q
 
 
-class _ChapterFiveGuidance:
+class _ChapterFiveGuidance(ControllerBase):
     """Shared machinery: dynamic frame (4.7), (predicted) attitude error, hybrid state."""
 
     #: walker hardware the strategy drives; user-worn devices it signals.
@@ -212,11 +212,13 @@ class _ChapterFiveGuidance:
     def _errors(self, state: GuidanceState, obs: Observation):
         """Frame terms, the frame velocity and the error used for decisions."""
         f = frame_terms(self.path, state.s, obs, self.approach)
-        s_dot = obs.v * (np.cos(f.theta_tilde) + self.params.kappa_x * f.l_x)  # (4.7)
+        s_dot = obs.v * frame_velocity(f.theta_tilde, f.l_x, self.params.kappa_x)  # (4.7)
         tau = self.params.delay_compensation
-        if tau > 0.0:  # (5.9): forward Euler with v and omega held constant
-            theta_p = f.theta_tilde + (obs.omega - f.kappa * s_dot) * tau
-            l_y_p = f.l_y + (-f.kappa * s_dot * f.l_x + obs.v * np.sin(f.theta_tilde)) * tau
+        if tau > 0.0:  # (5.9): forward Euler of (2.10) with v and omega held constant
+            _, l_y_dot, theta_dot = dynamic_frame_rates(f.curvature, f.l_x, f.l_y, f.theta_tilde, obs.v, obs.omega,
+                                                        s_dot)
+            theta_p = f.theta_tilde + theta_dot * tau
+            l_y_p = f.l_y + l_y_dot * tau
             decision = wrap_angle(theta_p - self.approach.delta(l_y_p))
         else:
             decision = f.e_theta

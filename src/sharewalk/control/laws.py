@@ -16,10 +16,10 @@ from numpy.typing import NDArray
 
 from .._params import param, validate
 from ..geometry.angles import wrap_angle
-from ..geometry.frenet import advance_abscissa
+from ..geometry.frenet import advance_abscissa, frame_coordinates, frame_velocity, lateral_rate
 from ..geometry.path import Path
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
-from .base import Command, Observation, guarded, sanitize
+from .base import Command, ControllerBase, Observation, guarded, sanitize
 
 FloatArray = NDArray[np.float64]
 
@@ -72,31 +72,45 @@ class SoetantoParams:
 
 
 class FrameTerms(NamedTuple):
-    """Walker coordinates in the dynamic frame at ``s`` and the attitude error."""
+    """Walker coordinates in the dynamic frame at ``s`` and the attitude error.
+
+    ``l_x``, ``l_y`` [m], ``theta_tilde`` [rad] (:func:`~sharewalk.geometry.frenet.frame_coordinates`),
+    the path curvature ``curvature`` = c(s) [1/m] and ``curvature_rate`` = dc/ds [1/m^2],
+    ``delta``, ``ddelta``, ``d2delta`` = delta(l_y), delta'(l_y), delta''(l_y) of the
+    approaching angle, and ``e_theta = theta~ - delta`` wrapped as in §2.2.5.
+    """
 
     l_x: FloatArray
     l_y: FloatArray
     theta_tilde: FloatArray
-    kappa: FloatArray
+    curvature: FloatArray
     delta: FloatArray
     ddelta: FloatArray
     e_theta: FloatArray
+    curvature_rate: FloatArray
+    d2delta: FloatArray
 
 
 def frame_terms(path: Path, s: FloatArray, obs: Observation, approach: TanhApproach) -> FrameTerms:
     """``(l_x, l_y, theta~)`` of the pose in the frame at ``s`` (the coordinates (2.10)
-    integrates), ``c(s)``, ``delta(l_y)``, ``delta'(l_y)`` and ``e_theta = theta~ - delta``
-    wrapped as in §2.2.5. ``s`` must lie in [0, L] (controllers keep it there)."""
-    p = path.evaluate_clamped(s)
-    c = np.cos(p.theta)
-    sn = np.sin(p.theta)
-    ex = obs.x - p.x
-    ey = obs.y - p.y
-    l_y = ey * c - ex * sn
-    theta_tilde = wrap_angle(obs.theta - p.theta)
-    delta, ddelta = approach.delta_and_slope(l_y)
-    return FrameTerms(ex * c + ey * sn, l_y, theta_tilde, p.kappa, delta, ddelta,
-                      wrap_angle(theta_tilde - delta))
+    integrates), ``c(s)``, ``dc/ds``, ``delta(l_y)`` with its two derivatives and ``e_theta
+    = theta~ - delta``. ``s`` must lie in [0, L] (controllers keep it there).
+
+    ``dc/ds`` comes from :meth:`Path.evaluate_clamped` (each clothoid piece has a constant
+    sharpness; at a joint it is the next piece's).
+    """
+    f = frame_coordinates(path, s, obs.x, obs.y, obs.theta, in_range=True)
+    delta, ddelta, d2delta = approach.derivatives(f.l_y)
+    return FrameTerms(f.l_x, f.l_y, f.theta_tilde, f.kappa, delta, ddelta, wrap_angle(f.theta_tilde - delta),
+                      f.dkappa, d2delta)
+
+
+def gamma_term(curvature: FloatArray, xi_dot: FloatArray, lateral: FloatArray, ddelta: FloatArray) -> FloatArray:
+    """``gamma = c xi_dot + delta'(l_y) lateral`` [1/m] of (5.6) and (7.11), with ``lateral =
+    sin(theta~) - c xi_dot l_x`` the ``l_y`` rate of (2.10) per unit speed
+    (:func:`~sharewalk.geometry.frenet.lateral_rate` with ``v = 1``, ``s_dot = xi_dot``):
+    ``theta~_dot - delta_dot = omega - v gamma`` along (4.7)."""
+    return curvature * xi_dot + ddelta * lateral
 
 
 class AttitudeTerms(NamedTuple):
@@ -112,10 +126,9 @@ def attitude_terms(path: Path, s: FloatArray, obs: Observation, approach: TanhAp
     """``xi_dot = cos(theta~) + kappa_x l_x`` (4.7) and
     ``gamma = c xi_dot + (-c xi_dot l_x + sin(theta~)) delta'(l_y)`` (5.6)."""
     f = frame_terms(path, s, obs, approach)
-    xi_dot = np.cos(f.theta_tilde) + kappa_x * f.l_x
-    kc = f.kappa * xi_dot
-    gamma = kc + (np.sin(f.theta_tilde) - kc * f.l_x) * f.ddelta
-    return AttitudeTerms(f, xi_dot, gamma)
+    xi_dot = frame_velocity(f.theta_tilde, f.l_x, kappa_x)
+    lateral = lateral_rate(f.curvature, f.l_x, f.theta_tilde, 1.0, xi_dot)
+    return AttitudeTerms(f, xi_dot, gamma_term(f.curvature, xi_dot, lateral, f.ddelta))
 
 
 def frame_signals(s: FloatArray, f: FrameTerms) -> dict[str, FloatArray]:
@@ -123,7 +136,7 @@ def frame_signals(s: FloatArray, f: FrameTerms) -> dict[str, FloatArray]:
     return {"s": s, "l_x": f.l_x, "l_y": f.l_y, "theta_tilde": f.theta_tilde, "e_theta": f.e_theta}
 
 
-class AttitudeLaw:
+class AttitudeLaw(ControllerBase):
     """Law (6.2): ``omega* = v (gamma - kappa e_theta)``, Theorem 5.
 
     Along (2.10) it gives ``d/dt (e_theta^2 / 2) = -v kappa e_theta^2``: ``e_theta`` decays
@@ -154,7 +167,7 @@ class AttitudeLaw:
         return FrameState(s_next), command
 
 
-class SoetantoLaw:
+class SoetantoLaw(ControllerBase):
     """Theorem 1 (2.12) of Soetanto et al.:
 
     ``s_dot = v cos(theta~) + kappa_1 l_x``,
@@ -184,11 +197,10 @@ class SoetantoLaw:
         v = obs.v
         e = f.e_theta
         s_dot = v * np.cos(f.theta_tilde) + p.kappa1 * f.l_x
-        l_y_dot = -f.kappa * s_dot * f.l_x + v * np.sin(f.theta_tilde)  # (2.10)
-        delta_dot = f.ddelta * l_y_dot
+        delta_dot = f.ddelta * lateral_rate(f.curvature, f.l_x, f.theta_tilde, v, s_dot)  # (2.10)
         # (sin(delta + e) - sin(delta)) / e = cos(delta + e/2) sinc(e/2), finite at e = 0
         ratio = np.cos(f.delta + 0.5 * e) * np.sinc(0.5 * e / np.pi)
-        omega = f.kappa * s_dot + delta_dot - p.kappa3 * f.l_y * v * ratio - p.kappa2 * e
+        omega = f.curvature * s_dot + delta_dot - p.kappa3 * f.l_y * v * ratio - p.kappa2 * e
         omega, authority, _ = guarded(omega, np.ones_like(omega), valid)
         s_next = advance_abscissa(self.path, state.s, s_dot, dt)
         return FrameState(s_next), Command(authority=authority, omega=omega,

@@ -77,7 +77,7 @@ from ..geometry.frenet import advance_abscissa
 from ..geometry.path import Path
 from ..models.kinematics import unicycle_to_wheels
 from .approach import TanhApproach
-from .base import Command, Observation, sanitize
+from .base import Command, ControllerBase, Observation, sanitize
 from .hybrid import hysteresis
 from .laws import attitude_terms, frame_signals, initial_abscissa
 
@@ -211,7 +211,7 @@ def forward_velocity(v_hat: FloatArray, curvature: FloatArray, h: FloatArray, al
     return np.where(h > 0.5, projected, np.minimum(alpha * np.maximum(v_hat, 0.0), projected))
 
 
-class SimulatedPassivity:
+class SimulatedPassivity(ControllerBase):
     """Strategy ``"simulated_passivity"``: the hybrid controller (6.4)-(6.12) on a
     differential-drive walker with velocity-controlled rear motors.
 

@@ -12,10 +12,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._params import param, validate
-from ..geometry.frenet import advance_abscissa
+from ..geometry.frenet import advance_abscissa, frame_velocity
 from ..geometry.path import Path
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
-from .base import Command, Observation, sanitize
+from .base import Command, ControllerBase, Observation, sanitize
 from .laws import FrameState, frame_signals, frame_terms, initial_abscissa
 
 
@@ -32,7 +32,7 @@ class UserOnlyParams:
         validate(self)
 
 
-class UserOnly:
+class UserOnly(ControllerBase):
     """Strategy ``"none"``: the robot never acts; the walker is an ordinary rollator.
 
     It still tracks a dynamic Frenet frame (4.7) so that the same
@@ -53,7 +53,7 @@ class UserOnly:
     def step(self, state: FrameState, obs: Observation, dt: float) -> tuple[FrameState, Command]:
         obs, _ = sanitize(obs)
         f = frame_terms(self.path, state.s, obs, self.approach)
-        s_dot = obs.v * (np.cos(f.theta_tilde) + self.params.kappa_x * f.l_x)
+        s_dot = obs.v * frame_velocity(f.theta_tilde, f.l_x, self.params.kappa_x)  # (4.7)
         s_next = advance_abscissa(self.path, state.s, s_dot, dt)
         z = np.zeros_like(state.s)
         return FrameState(s_next), Command(authority=z, omega=z, signals=frame_signals(state.s, f))

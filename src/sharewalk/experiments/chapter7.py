@@ -16,14 +16,8 @@ from typing import Any
 
 import numpy as np
 
-from ..control.stiffness import (
-    PositionSteering,
-    RigidSteering,
-    SingularSteering,
-    SingularSteeringParams,
-    StiffnessParams,
-    VariableStiffness,
-)
+from ..control.steering_experiments import PositionSteering, SingularSteering, SingularSteeringParams
+from ..control.stiffness import RigidSteering, StiffnessParams, VariableStiffness
 from ..geometry.path import Path
 from ..models.walkers import FrontSteeringWalker
 from ..sim.loop import SimSettings, simulate_walkers
