@@ -144,3 +144,40 @@ def test_map_without_boundary_is_unbounded():
     m = parse_map(raw)
     assert m.boundary is None and m.inside_boundary(100.0, -50.0)
     assert len(m.obstacle_polygons()) == 1
+
+
+def test_map_spec_documents_the_format():
+    """The pydantic model of the first stage: strict, unknown keys forbidden, and a JSON
+    schema with the polygons and points as arrays."""
+    from sharewalk.planning.maps import MapSpec
+
+    schema = MapSpec.model_json_schema()
+    assert schema["additionalProperties"] is False and schema["required"] == ["name", "places"]
+    assert MapSpec.model_config["strict"] and MapSpec.model_config["allow_inf_nan"] is False
+    obstacle = schema["$defs"]["ObstacleSpec"]
+    assert obstacle["additionalProperties"] is False and obstacle["properties"]["polygon"]["type"] == "array"
+
+
+def test_checks_across_keys_use_the_valid_parts():
+    """With an invalid obstacle before it, a place inside a later obstacle still names
+    that obstacle by its index in the file; an obstacle with an unknown key is still
+    checked against the places; problems come in file order."""
+    raw = _map(obstacles=[{"polygon": "square"},
+                          {"name": "desk", "polygon": [[4, 2], [5, 2], [5, 3], [4, 3]], "colour": "red"}],
+               places={"a": [4.5, 2.5], "b": [9, 1], "c": [1, 1]})
+    with pytest.raises(MapError) as info:
+        parse_map(raw, source="bad.toml")
+    assert info.value.problems == [
+        ("obstacles[0].polygon", "expected a list of [x, y] vertices [m], got str"),
+        ("obstacles[1].colour", "unknown key; expected 'name' or 'polygon'"),
+        ("places.a", "(4.5, 2.5) is inside obstacles[1] 'desk'; expected a point in free space"),
+        ("places.b", "(9, 1) is not inside the boundary; expected a point in free space"),
+    ]
+
+
+def test_other_mappings_and_sequences_are_accepted():
+    """Python callers may pass a map's read-only places or tuples of tables."""
+    m = parse_map(_map())
+    again = parse_map({"name": "copy", "boundary": {"polygon": m.boundary},
+                       "obstacles": tuple({"polygon": p} for p in m.obstacles), "places": m.places})
+    assert again.places == m.places and np.array_equal(again.obstacles[0], m.obstacles[0])

@@ -204,14 +204,16 @@ def test_feasibility_check_inserts_waypoints_until_clear():
     table; the exact check catches it and route nodes are inserted until the path
     keeps the clearance."""
     from sharewalk.geometry import Path as GeoPath
+    from sharewalk.planning import Planner
     from sharewalk.planning.feasibility import check_path
-    from sharewalk.planning.planner import field_clearance, fit_and_repair, free_space
+    from sharewalk.planning.planner import field_clearance, fit_and_repair
     from sharewalk.planning.waypoints import resample_route, route_headings
 
     m = parse_map({"name": "corner", "boundary": {"polygon": [[0, 0], [8, 0], [8, 8], [0, 8]]},
                    "obstacles": [{"name": "table", "polygon": [[2, 2], [6, 2], [6, 6], [2, 6]]}],
                    "places": {"a": [1, 4], "b": [4, 7]}})
-    route = free_space(m, GEOM.footprint_radius + PARAMS.safety_margin).route((1.0, 4.0), (4.0, 7.0))
+    planner = Planner(m, PARAMS, GEOM)
+    route = planner.free_space.route((1.0, 4.0), (4.0, 7.0))
     nodes, s = resample_route(route)
     headings = route_headings(nodes, s, math.pi / 2)
     blind = field_clearance(lambda x, y: np.full(np.shape(x), 10.0), GEOM)
@@ -220,7 +222,7 @@ def test_feasibility_check_inserts_waypoints_until_clear():
         return GeoPath(pieces), 0
 
     def check(path):
-        return check_path(path, m.blocked, GEOM, required=PARAMS.min_clearance, max_curvature=PARAMS.max_curvature)
+        return check_path(path, planner.blocked, GEOM, required=PARAMS.min_clearance, max_curvature=PARAMS.max_curvature)
 
     idx, fit, path, feas, inserted = fit_and_repair(nodes, headings, None, PARAMS, blind, assemble, check,
                                                     lambda x, y: "table", "goal")

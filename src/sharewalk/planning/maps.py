@@ -27,6 +27,11 @@ may cross the boundary. Unknown keys are errors. The polygon rules and their mes
 are those of :func:`sharewalk.geometry.validate_polygon`, which
 :class:`sharewalk.sim.World` (a scenario's inline ``[map] obstacles``) applies too.
 
+Validation is in two stages: the pydantic model :class:`MapSpec` (strict, unknown keys
+forbidden; its JSON schema documents the format) checks each key and each polygon and
+point on its own; then the checks across keys (obstacles inside the boundary, places in
+free space, the limits below) run on the parts that passed.
+
 Limits
 ------
 A map describes one building floor, a few hundred metres at most:
@@ -47,27 +52,29 @@ A map describes one building floor, a few hundred metres at most:
 
 The grid is never coarsened to fit (see :mod:`sharewalk.planning.roadmap`).
 
-A :class:`MapError` names the file, the key path (``places.restrooms``,
-``obstacles[2].polygon``) and what was expected, for every problem found at once.
+A :class:`MapError` (an :class:`sharewalk.errors.InputError`) names the file, the key
+path (``places.restrooms``, ``obstacles[2].polygon``) and what was expected, for every
+problem found at once.
 """
 
 from __future__ import annotations
 
 import math
-import threading
 import tomllib
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Mapping
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path as FsPath
 from types import MappingProxyType
-from typing import Any
+from typing import Annotated, Any, ClassVar
 
 import numpy as np
 import shapely
 from numpy.typing import NDArray
-from shapely.geometry.base import BaseGeometry
+from pydantic import AfterValidator, BaseModel, ConfigDict, Field, PlainValidator, StringConstraints, ValidationError
+from pydantic_core import PydanticCustomError
 
+from ..errors import InputError
 from ..geometry.polygons import COINCIDENT_TOL_M, PolygonError, validate_point, validate_polygon
 from .roadmap import TooLarge, check_field_size
 
@@ -80,24 +87,18 @@ WALL_THICKNESS_M = 0.2
 #: which the planner searches.
 UNBOUNDED_PAD_M = 5.0
 
-_TOP_KEYS = ("name", "description", "boundary", "obstacles", "places")
 
-
-class MapError(ValueError):
-    """Invalid map: ``problems`` lists ``(key path, what was expected)``."""
-
-    def __init__(self, problems: Sequence[tuple[str, str]], source: str | None = None) -> None:
-        self.problems = list(problems)
-        self.source = source
-        where = f"{source}: " if source else ""
-        super().__init__("\n".join(f"{where}{key}: {msg}" if key else f"{where}{msg}"
-                                   for key, msg in self.problems))
+class MapError(InputError):
+    """Invalid map: ``problems`` lists ``(key path, what was expected)``; ``source``
+    names the file."""
 
 
 @dataclass(frozen=True, eq=False)
 class MapData:
     """A validated map (build it with :func:`load_map`, :func:`parse_map` or
-    :func:`load_bundled_map`).
+    :func:`load_bundled_map`): plain, read-only data. What the planner derives from it
+    (shapely geometry, roadmap, distance field) is built and cached by
+    :class:`sharewalk.planning.Planner`.
 
     Attributes
     ----------
@@ -106,7 +107,8 @@ class MapData:
     places : mapping of str to (float, float)
         Named places ``(x, y)`` [m], read-only.
     obstacles : tuple of (N, 2) arrays
-        Obstacle polygons [m] (walls and furniture), counter-clockwise, open rings.
+        Obstacle polygons [m] (walls and furniture), counter-clockwise, open rings,
+        read-only.
     obstacle_names : tuple of str
         One name per obstacle.
     boundary : (N, 2) array or None
@@ -124,8 +126,6 @@ class MapData:
     boundary: FloatArray | None = None
     description: str = ""
     source: str = "<dict>"
-    _cache: dict[Any, Any] = field(default_factory=dict, init=False, repr=False)
-    _lock: threading.RLock = field(default_factory=threading.RLock, init=False, repr=False)
 
     # ---------------------------------------------------------------- geometry
     def obstacle_polygons(self, include_walls: bool = True) -> list[FloatArray]:
@@ -136,23 +136,6 @@ class MapData:
         if include_walls and self.boundary is not None:
             polys.extend(_wall_strips(self.boundary, WALL_THICKNESS_M))
         return polys
-
-    @property
-    def obstacle_shapes(self) -> tuple[shapely.Polygon, ...]:
-        """The obstacles as shapely polygons."""
-        return self.cached("obstacle_shapes", lambda: tuple(shapely.Polygon(p) for p in self.obstacles))
-
-    @property
-    def boundary_shape(self) -> shapely.Polygon | None:
-        """The boundary as a shapely polygon (``None`` without a boundary)."""
-        return None if self.boundary is None else self.cached("boundary_shape",
-                                                              lambda: shapely.Polygon(self.boundary))
-
-    @property
-    def blocked(self) -> BaseGeometry:
-        """Everything the footprint must stay clear of: the union of the obstacles and,
-        with a boundary, the outside of the boundary (prepared for fast queries)."""
-        return self.cached("blocked", self._build_blocked)
 
     def bounds(self) -> tuple[float, float, float, float]:
         """``(xmin, ymin, xmax, ymax)`` [m] of the boundary, obstacles and places."""
@@ -176,54 +159,13 @@ class MapData:
         xmin, ymin, xmax, ymax = self.bounds()
         return xmin - UNBOUNDED_PAD_M, ymin - UNBOUNDED_PAD_M, xmax + UNBOUNDED_PAD_M, ymax + UNBOUNDED_PAD_M
 
-    def obstacle_at(self, x: float, y: float) -> int | None:
-        """Index of an obstacle containing or touching ``(x, y)`` [m], else ``None``."""
-        hits = shapely.intersects_xy(list(self.obstacle_shapes), x, y) if self.obstacles else []
-        idx = np.flatnonzero(hits)
-        return int(idx[0]) if len(idx) else None
-
-    def nearest_obstacle(self, x: float, y: float) -> tuple[str, float]:
-        """Label (``obstacles[2] 'table_2'`` or ``boundary``) and distance [m] of the
-        obstacle or wall nearest to ``(x, y)``."""
-        best = ("boundary", math.inf)
-        pt = shapely.Point(x, y)
-        for k, poly in enumerate(self.obstacle_shapes):
-            d = float(poly.distance(pt))
-            if d < best[1]:
-                best = (self.obstacle_label(k), d)
-        if self.boundary_shape is not None:
-            d = float(self.boundary_shape.exterior.distance(pt))
-            if d < best[1]:
-                best = ("boundary", d)
-        return best
-
     def obstacle_label(self, k: int) -> str:
         """``obstacles[k] 'name'``: how messages name obstacle ``k``."""
         return f"obstacles[{k}] '{self.obstacle_names[k]}'"
 
     def inside_boundary(self, x: float, y: float) -> bool:
         """Whether ``(x, y)`` [m] lies strictly inside the boundary (always without one)."""
-        b = self.boundary_shape
-        return True if b is None else bool(shapely.contains_xy(b, x, y))
-
-    def cached(self, key: Any, build: Any) -> Any:
-        """Value cached on this map under ``key``, built once by ``build()`` (the
-        planner caches its inflated geometry and visibility graph here)."""
-        with self._lock:
-            if key not in self._cache:
-                self._cache[key] = build()
-            return self._cache[key]
-
-    def _build_blocked(self) -> BaseGeometry:
-        parts: list[BaseGeometry] = list(self.obstacle_shapes)
-        if self.boundary_shape is not None:
-            xmin, ymin, xmax, ymax = self.boundary_shape.bounds
-            pad = 10.0 + max(xmax - xmin, ymax - ymin)
-            outer = shapely.box(xmin - pad, ymin - pad, xmax + pad, ymax + pad)
-            parts.append(outer.difference(self.boundary_shape))
-        geom = shapely.union_all(parts) if parts else shapely.GeometryCollection()
-        shapely.prepare(geom)
-        return geom
+        return True if self.boundary is None else bool(shapely.contains_xy(shapely.Polygon(self.boundary), x, y))
 
     def to_json(self) -> dict[str, Any]:
         """``name``, ``description``, ``places`` (list of name, x, y), ``boundary`` and
@@ -240,6 +182,198 @@ class MapData:
     def __repr__(self) -> str:
         return (f"MapData(name={self.name!r}, places={len(self.places)}, "
                 f"obstacles={len(self.obstacles)}, boundary={self.boundary is not None})")
+
+
+# ------------------------------------------------------------------ the format
+def _polygon(value: Any) -> FloatArray:
+    """:func:`~sharewalk.geometry.validate_polygon` for pydantic: its message, and the
+    offending vertex (which :func:`_problems` appends to the key)."""
+    try:
+        return validate_polygon(value)
+    except PolygonError as exc:
+        raise PydanticCustomError("map_polygon", "{message}", {"message": exc.message, "vertex": exc.vertex}) from None
+
+
+def _point(value: Any) -> tuple[float, float]:
+    try:
+        return validate_point(value)
+    except PolygonError as exc:
+        raise PydanticCustomError("map_point", "{message}", {"message": exc.message}) from None
+
+
+def _some_places(places: dict[str, tuple[float, float]]) -> dict[str, tuple[float, float]]:
+    if not places:
+        raise PydanticCustomError("map_places", "{message}", {"message": "expected at least one place"})
+    return places
+
+
+_VERTICES = "a list of [x, y] vertices [m]"
+#: A polygon: the rules of :func:`~sharewalk.geometry.validate_polygon`, stored as a
+#: read-only counter-clockwise open ring (N x 2) [m].
+Polygon = Annotated[FloatArray, PlainValidator(_polygon, json_schema_input_type=list[tuple[float, float]])]
+#: A point ``[x, y]`` [m]: the rules of :func:`~sharewalk.geometry.validate_point`.
+Point = Annotated[tuple[float, float], PlainValidator(_point, json_schema_input_type=tuple[float, float])]
+#: A string with at least one character that is not white space.
+NonEmptyStr = Annotated[str, StringConstraints(pattern=r"\S")]
+
+
+class _Table(BaseModel):
+    model_config = ConfigDict(strict=True, extra="forbid", allow_inf_nan=False, frozen=True)
+    #: What a table of this kind is, for the messages about an item of an array.
+    expected: ClassVar[str] = "a table"
+
+
+class BoundarySpec(_Table):
+    """``[boundary]``: the outer walls; the free area is inside."""
+
+    polygon: Polygon = Field(description=_VERTICES)
+
+
+class ObstacleSpec(_Table):
+    """One ``[[obstacles]]`` table: a wall or a piece of furniture."""
+
+    expected: ClassVar[str] = "a table with 'polygon' (and optional 'name')"
+    name: NonEmptyStr | None = Field(None, description="a non-empty string")
+    polygon: Polygon = Field(description=_VERTICES)
+
+
+class MapSpec(_Table):
+    """A map file (module docstring), each key checked on its own: the first stage of
+    :func:`parse_map`."""
+
+    name: NonEmptyStr = Field(description="a non-empty string (the map's name)")
+    description: str = Field("", description="a string (free text)")
+    boundary: BoundarySpec | None = Field(None, description="a table with a 'polygon' key")
+    obstacles: list[ObstacleSpec] = Field(default_factory=list,
+                                          description="an array of tables ([[obstacles]] with 'polygon')")
+    places: Annotated[dict[str, Point], AfterValidator(_some_places)] = Field(
+        description="a table of name = [x, y] [m]")
+
+
+@dataclass
+class _Parts:
+    """The parts of a map that passed :class:`MapSpec`, for the checks across keys
+    (obstacles by their index in the file)."""
+
+    name: str = ""
+    description: str = ""
+    boundary: FloatArray | None = None
+    obstacles: dict[int, ObstacleSpec] | None = None
+    places: dict[str, tuple[float, float]] | None = None
+
+    @classmethod
+    def of(cls, spec: MapSpec) -> _Parts:
+        return cls(name=spec.name, description=spec.description,
+                   boundary=None if spec.boundary is None else spec.boundary.polygon,
+                   obstacles=dict(enumerate(spec.obstacles)), places=dict(spec.places))
+
+    @classmethod
+    def valid(cls, data: dict[str, Any], exc: ValidationError) -> _Parts:
+        """The parts of ``data`` without a problem in ``exc`` other than unknown keys,
+        validated again one by one without those keys (so that the checks across keys
+        also report the problems of the valid parts)."""
+        failed = [err["loc"] for err in exc.errors(include_url=False) if err["type"] != "extra_forbidden"]
+
+        def ok(*loc: str | int) -> bool:
+            return not any(f[:len(loc)] == loc for f in failed)
+
+        def known(table: type[_Table], value: dict[str, Any]) -> dict[str, Any]:
+            return {k: v for k, v in value.items() if k in table.model_fields}
+
+        parts = cls()
+        b = data.get("boundary")
+        if b is not None and ok("boundary"):
+            parts.boundary = BoundarySpec.model_validate(known(BoundarySpec, b)).polygon
+        obstacles = data.get("obstacles", [])
+        if isinstance(obstacles, list) and ("obstacles",) not in failed:
+            parts.obstacles = {k: ObstacleSpec.model_validate(known(ObstacleSpec, ob)) for k, ob in enumerate(obstacles)
+                               if ok("obstacles", k)}
+        places = data.get("places")
+        if isinstance(places, dict) and ("places",) not in failed:
+            parts.places = {name: _point(xy) for name, xy in places.items() if ok("places", name)}
+        return parts
+
+
+def _plain(value: Any) -> Any:
+    """Tables as dicts and arrays of tables as lists, as pydantic's strict mode wants
+    them, for callers that pass other mappings and sequences (TOML gives these)."""
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)) and any(isinstance(v, Mapping) for v in value):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _problems(exc: ValidationError) -> list[tuple[str, str]]:
+    """``(key path, what was expected)`` of each error of :class:`MapSpec`."""
+    out = []
+    for err in exc.errors(include_url=False):
+        loc, ctx = err["loc"], err.get("ctx") or {}
+        key = _dotted(loc)
+        if "message" in ctx:  # ours: the polygon and point rules
+            if ctx.get("vertex") is not None:
+                key += f"[{ctx['vertex']}]"
+            msg = ctx["message"]
+        elif err["type"] == "missing":
+            msg = f"missing; expected {_expected(loc)}"
+        elif err["type"] == "extra_forbidden":
+            keys = list(_table_at(loc[:-1]).model_fields)
+            msg = "unknown key; expected " + (f"'{keys[0]}'" if len(keys) == 1 else
+                                              f"'{keys[0]}' or '{keys[1]}'" if len(keys) == 2 else f"one of {keys}")
+        else:
+            msg = f"expected {_expected(loc)}, got {_show(err.get('input'))}"
+        out.append((key, msg))
+    return out
+
+
+def _table_at(loc: tuple[str | int, ...]) -> type[_Table]:
+    """The model of the table at ``loc`` (``()``: the map; ``("obstacles", 2)``)."""
+    table: type[_Table] = MapSpec
+    for part in loc:
+        if isinstance(part, str) and part in table.model_fields:
+            table = _inner_table(table.model_fields[part].annotation) or table
+    return table
+
+
+def _expected(loc: tuple[str | int, ...]) -> str:
+    """What the value at ``loc`` should be: its field's description, or for an item of
+    an array of tables, the table's ``expected``."""
+    if not loc:
+        return "a table of map keys"
+    parent = _table_at(loc[:-1])
+    field = parent.model_fields.get(loc[-1]) if isinstance(loc[-1], str) else None
+    if field is not None and field.description:
+        return field.description
+    return parent.expected
+
+
+def _inner_table(annotation: Any) -> type[_Table] | None:
+    """The table model in a field's type (``list[ObstacleSpec]``, ``BoundarySpec | None``)."""
+    if isinstance(annotation, type) and issubclass(annotation, _Table):
+        return annotation
+    for arg in getattr(annotation, "__args__", ()):
+        found = _inner_table(arg)
+        if found is not None:
+            return found
+    return None
+
+
+def _dotted(loc: tuple[str | int, ...]) -> str:
+    """``obstacles[0].polygon`` from pydantic's location ``("obstacles", 0, "polygon")``."""
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else ("." if out else "") + str(part)
+    return out
+
+
+def _show(value: Any) -> str:
+    """A wrong value as the TOML reader sees it: tables and arrays by kind."""
+    if isinstance(value, Mapping):
+        return "a table"
+    if isinstance(value, (list, tuple)):
+        return "an array"
+    text = repr(value)
+    return text if len(text) <= 80 else text[:77] + "..."
 
 
 # ------------------------------------------------------------------ loading
@@ -293,131 +427,83 @@ def load_bundled_map(name: str) -> MapData:
 
 
 def parse_map(data: Mapping[str, Any], source: str = "<dict>") -> MapData:
-    """Validate map data (the parsed TOML tables) and build a :class:`MapData`.
+    """Validate map data (the parsed TOML tables) and build a :class:`MapData`: first
+    :class:`MapSpec`, then the checks across keys on the parts that passed it.
 
     Raises
     ------
     MapError
         Listing every problem found, each with its key path.
     """
-    problems: list[tuple[str, str]] = []
     if not isinstance(data, Mapping):
         raise MapError([("", f"expected a table of map keys, got {type(data).__name__}")], source)
-    for key in data:
-        if key not in _TOP_KEYS:
-            problems.append((str(key), f"unknown key; expected one of {list(_TOP_KEYS)}"))
-
-    name = data.get("name")
-    if name is None:
-        problems.append(("name", "missing; expected the map's name (a string)"))
-        name = ""
-    elif not isinstance(name, str) or not name.strip():
-        problems.append(("name", f"expected a non-empty string, got {name!r}"))
-        name = ""
-    description = data.get("description", "")
-    if not isinstance(description, str):
-        problems.append(("description", f"expected a string, got {type(description).__name__}"))
-        description = ""
-
-    boundary = None
-    if "boundary" in data:
-        b = data["boundary"]
-        if not isinstance(b, Mapping):
-            problems.append(("boundary", "expected a table with a 'polygon' key"))
-        else:
-            for key in b:
-                if key != "polygon":
-                    problems.append((f"boundary.{key}", "unknown key; expected 'polygon'"))
-            if "polygon" not in b:
-                problems.append(("boundary.polygon", "missing; expected a list of [x, y] vertices [m]"))
-            else:
-                boundary = _polygon(b["polygon"], "boundary.polygon", problems)
-
-    obstacles: list[FloatArray] = []
-    names: list[str] = []
-    kept: list[int] = []  # index in the file of each obstacle kept
-    raw_obstacles = data.get("obstacles", [])
-    if not isinstance(raw_obstacles, list):
-        problems.append(("obstacles", "expected an array of tables ([[obstacles]] with 'polygon')"))
-        raw_obstacles = []
-    bshape = None if boundary is None else shapely.Polygon(boundary)
-    for k, ob in enumerate(raw_obstacles):
-        key = f"obstacles[{k}]"
-        if not isinstance(ob, Mapping):
-            problems.append((key, "expected a table with 'polygon' (and optional 'name')"))
-            continue
-        for sub in ob:
-            if sub not in ("name", "polygon"):
-                problems.append((f"{key}.{sub}", "unknown key; expected 'name' or 'polygon'"))
-        oname = ob.get("name", f"obstacle_{k}")
-        if not isinstance(oname, str) or not oname.strip():
-            problems.append((f"{key}.name", f"expected a non-empty string, got {oname!r}"))
-            oname = f"obstacle_{k}"
-        if "polygon" not in ob:
-            problems.append((f"{key}.polygon", "missing; expected a list of [x, y] vertices [m]"))
-            continue
-        poly = _polygon(ob["polygon"], f"{key}.polygon", problems)
-        if poly is None:
-            continue
-        if bshape is not None and not bshape.intersects(shapely.Polygon(poly)):
-            problems.append((key, "lies entirely outside the boundary"))
-            continue
-        obstacles.append(poly)
-        names.append(oname)
-        kept.append(k)
-
-    places: dict[str, tuple[float, float]] = {}
-    raw_places = data.get("places")
-    if raw_places is None:
-        problems.append(("places", "missing; expected a table of name = [x, y] [m]"))
-    elif not isinstance(raw_places, Mapping):
-        problems.append(("places", "expected a table of name = [x, y] [m]"))
-    elif not raw_places:
-        problems.append(("places", "expected at least one place"))
-    else:
-        shapes = [shapely.Polygon(p) for p in obstacles]
-        for pname, value in raw_places.items():
-            key = f"places.{pname}"
-            xy = _point(value, key, problems)
-            if xy is None:
-                continue
-            if bshape is not None and not shapely.contains_xy(bshape, *xy):
-                problems.append((key, f"({xy[0]:g}, {xy[1]:g}) is not inside the boundary; "
-                                      "expected a point in free space"))
-                continue
-            hit = next((i for i, s in enumerate(shapes) if shapely.intersects_xy(s, *xy)), None)
-            if hit is not None:
-                problems.append((key, f"({xy[0]:g}, {xy[1]:g}) is inside obstacles[{hit}] "
-                                      f"'{names[hit]}'; expected a point in free space"))
-                continue
-            places[str(pname)] = xy
-
-    problems.extend(_size_problems(boundary, obstacles, [f"obstacles[{k}]" for k in kept], places))
+    data = _plain(data)
+    try:
+        parts = _Parts.of(MapSpec.model_validate(data))
+        problems = []
+    except ValidationError as exc:
+        problems = _problems(exc)
+        parts = _Parts.valid(data, exc)
+    layout, size, kept = _layout_problems(parts)
+    problems = sorted(problems + layout, key=lambda pr: _position(pr, data)) + size
     if problems:
         raise MapError(problems, source)
-    return MapData(name=str(name), places=MappingProxyType(places), obstacles=tuple(obstacles),
-                   obstacle_names=tuple(names), boundary=boundary, description=description,
-                   source=source)
+    assert parts.places is not None
+    return MapData(name=parts.name, places=MappingProxyType(parts.places),
+                   obstacles=tuple(ob.polygon for ob in kept.values()),
+                   obstacle_names=tuple(ob.name or f"obstacle_{k}" for k, ob in kept.items()),
+                   boundary=parts.boundary, description=parts.description, source=source)
 
 
 # ------------------------------------------------------------------ helpers
-def _point(value: Any, key: str, problems: list[tuple[str, str]]) -> tuple[float, float] | None:
-    try:
-        return validate_point(value)
-    except PolygonError as exc:
-        problems.append((key, exc.message))
-        return None
+def _layout_problems(parts: _Parts) -> tuple[list[tuple[str, str]], list[tuple[str, str]], dict[int, ObstacleSpec]]:
+    """The checks across keys (module docstring): the problems of obstacles entirely
+    outside the boundary and of places not in free space; those of a planning area
+    beyond the planner's limits; and the obstacles kept, by their index in the file."""
+    problems: list[tuple[str, str]] = []
+    bshape = None if parts.boundary is None else shapely.Polygon(parts.boundary)
+    kept: dict[int, ObstacleSpec] = {}
+    for k, ob in (parts.obstacles or {}).items():
+        if bshape is not None and not bshape.intersects(shapely.Polygon(ob.polygon)):
+            problems.append((f"obstacles[{k}]", "lies entirely outside the boundary"))
+            continue
+        kept[k] = ob
+    shapes = {k: shapely.Polygon(ob.polygon) for k, ob in kept.items()}
+    places: dict[str, tuple[float, float]] = {}
+    for pname, xy in (parts.places or {}).items():
+        key = f"places.{pname}"
+        if bshape is not None and not shapely.contains_xy(bshape, *xy):
+            problems.append((key, f"({xy[0]:g}, {xy[1]:g}) is not inside the boundary; "
+                                  "expected a point in free space"))
+            continue
+        hit = next((k for k, s in shapes.items() if shapely.intersects_xy(s, *xy)), None)
+        if hit is not None:
+            name = kept[hit].name or f"obstacle_{hit}"
+            problems.append((key, f"({xy[0]:g}, {xy[1]:g}) is inside obstacles[{hit}] '{name}'; "
+                                  "expected a point in free space"))
+            continue
+        places[pname] = xy
+    size = _size_problems(parts.boundary, [ob.polygon for ob in kept.values()], [f"obstacles[{k}]" for k in kept],
+                          places)
+    return problems, size, kept
 
 
-def _polygon(value: Any, key: str, problems: list[tuple[str, str]]) -> FloatArray | None:
-    """A validated polygon as a counter-clockwise open ring (N x 2), or ``None``: the
-    rules and messages of :func:`sharewalk.geometry.validate_polygon`, which
-    :class:`sharewalk.sim.World` applies too."""
-    try:
-        return validate_polygon(value)
-    except PolygonError as exc:
-        problems.append((exc.key(key), exc.message))
-        return None
+def _position(problem: tuple[str, str], data: Mapping[str, Any]) -> tuple[int, int, bool]:
+    """Where a problem lies in the file, to report problems in file order: the rank of
+    its top-level key (unknown keys first), its obstacle or place, then unknown keys
+    first within a table."""
+    key, msg = problem
+    top = key.split(".", 1)[0].split("[", 1)[0]
+    fields = list(MapSpec.model_fields)
+    rank = fields.index(top) + 1 if top in fields else 0
+    item = 0
+    if top == "obstacles" and key.startswith("obstacles["):
+        item = int(key[len("obstacles["):].split("]", 1)[0])
+    elif top == "places" and isinstance(data.get("places"), dict):
+        names = list(data["places"])
+        rest = key[len("places."):]
+        item = names.index(rest) if rest in names else len(names)
+    return rank, item, not msg.startswith("unknown key")
 
 
 def _size_problems(boundary: FloatArray | None, obstacles: list[FloatArray], obstacle_keys: list[str],

@@ -1,14 +1,14 @@
 """The path planner of thesis §3.3 (the ACANTO planner of its reference [19]).
 
-:func:`plan_path` takes a map, the walker's pose and a goal (a named place or a point)
-and returns a :class:`Plan`, in the three steps of §3.3:
+:meth:`Planner.plan` (or :func:`plan_path`) takes the walker's pose and a goal on a map
+(a named place or a point) and returns a :class:`Plan`, in the three steps of §3.3:
 
 1. **Waypoints by graph search** (:mod:`.roadmap`, :mod:`.waypoints`): obstacles and
    walls inflated by the footprint radius plus the safety margin; the medial-axis
-   roadmap of the free space (cached on the map); A* from the walker's position to the
-   goal; then the waypoints, chosen along that route as the cheapest chain of clothoid
-   pieces that respect the curvature bound and keep the clearance (dynamic
-   programming over route nodes every 0.5 m).
+   roadmap of the free space (built once by the :class:`Planner`); A* from the
+   walker's position to the goal; then the waypoints, chosen along that route as the
+   cheapest chain of clothoid pieces that respect the curvature bound and keep the
+   clearance (dynamic programming over route nodes every 0.5 m).
 2. **Clothoid fitting with comfort** (:mod:`.fitting`): the G1 clothoid spline from the
    walker's position *with its heading* through the waypoints, the other headings
    minimizing the comfort cost ``int (c^2 + w c'^2) ds`` subject to ``|c| <= c_max``
@@ -27,14 +27,17 @@ table) may start: its first piece need only keep the clearance it starts with.
 from __future__ import annotations
 
 import math
+import threading
 import time
-from collections.abc import Callable
+import weakref
+from collections.abc import Callable, Hashable
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
+from shapely.geometry.base import BaseGeometry
 
 from ..geometry.path import Path, Piece
 from ..models.walkers import WalkerGeometry
@@ -162,6 +165,320 @@ class Plan:
 
 
 # --------------------------------------------------------------------- planning
+class _Cache:
+    """Values built once, on first use, under a lock (one build at a time; a build may
+    use other values of the same cache)."""
+
+    def __init__(self) -> None:
+        self._lock = threading.RLock()
+        self._values: dict[Hashable, Any] = {}
+
+    def get(self, key: Hashable, build: Callable[[], Any]) -> Any:
+        try:
+            return self._values[key]
+        except KeyError:
+            pass
+        with self._lock:
+            if key not in self._values:
+                self._values[key] = build()
+            return self._values[key]
+
+
+class Planner:
+    """The path planner on one map, for one walker footprint and parameter set.
+
+    It owns what planning derives from the map, each built on first use and kept
+    (thread-safe: concurrent queries build each value once): the map's shapely
+    geometry (:attr:`obstacle_shapes`, :attr:`boundary_shape`, :attr:`blocked`), the
+    inflated free area and its roadmap (:attr:`free_space`, one per inflation radius)
+    and the distance field (:attr:`distance_field`). :meth:`prepare` builds them at
+    once, so that the first query is as fast as the others.
+
+    Parameters
+    ----------
+    map : MapData
+        The environment.
+    params : PlannerParams, optional
+        Safety, comfort and sampling parameters.
+    geometry : WalkerGeometry, optional
+        The walker's footprint (radius and offset).
+
+    Notes
+    -----
+    The module-level functions (:func:`plan_path`, :func:`prepare`,
+    :func:`~sharewalk.planning.replan_around`) use :func:`planner_for`, whose planners
+    share one cache per map object. Planners made with :meth:`with_options` share the
+    caches of the planner they come from.
+    """
+
+    def __init__(self, map: MapData, params: PlannerParams | None = None,
+                 geometry: WalkerGeometry | None = None) -> None:
+        self.map = map
+        self.params = params or PlannerParams()
+        self.geometry = geometry or WalkerGeometry()
+        self._cache = _Cache()
+
+    def __repr__(self) -> str:
+        return f"Planner({self.map!r}, inflation={self.inflation:g} m)"
+
+    def with_options(self, params: PlannerParams | None = None, geometry: WalkerGeometry | None = None) -> Planner:
+        """A planner for the same map with other parameters or footprint (``None``: this
+        one's), sharing this one's caches (returns this one if nothing changes)."""
+        params = params or self.params
+        geometry = geometry or self.geometry
+        if params == self.params and geometry == self.geometry:
+            return self
+        other = Planner(self.map, params, geometry)
+        other._cache = self._cache
+        return other
+
+    @property
+    def inflation(self) -> float:
+        """Inflation radius [m] of the roadmap: footprint radius plus safety margin."""
+        return self.geometry.footprint_radius + self.params.safety_margin
+
+    # ----------------------------------------------------------- cached geometry
+    @property
+    def obstacle_shapes(self) -> tuple[shapely.Polygon, ...]:
+        """The map's obstacles as shapely polygons."""
+        return self._cache.get("obstacle_shapes", lambda: tuple(shapely.Polygon(p) for p in self.map.obstacles))
+
+    @property
+    def boundary_shape(self) -> shapely.Polygon | None:
+        """The boundary as a shapely polygon (``None`` without a boundary)."""
+        boundary = self.map.boundary
+        return None if boundary is None else self._cache.get("boundary_shape", lambda: shapely.Polygon(boundary))
+
+    @property
+    def blocked(self) -> BaseGeometry:
+        """Everything the footprint must stay clear of: the union of the obstacles and,
+        with a boundary, the outside of the boundary (prepared for fast queries)."""
+        return self._cache.get("blocked", self._build_blocked)
+
+    @property
+    def free_space(self) -> FreeSpace:
+        """The inflated free area and its roadmap for :attr:`inflation`
+        (:meth:`free_space_for`)."""
+        return self.free_space_for(self.inflation)
+
+    def free_space_for(self, inflation: float) -> FreeSpace:
+        """The map's free area inflated by ``inflation`` [m] and its roadmap.
+
+        Raises
+        ------
+        MapError
+            At ``obstacles`` if the roadmap would exceed the planner's size limits
+            (:data:`~sharewalk.planning.roadmap.MAX_ROADMAP_SAMPLES`).
+        """
+        def build() -> FreeSpace:
+            try:
+                return self._build_free_space(inflation)
+            except TooLarge as exc:
+                raise MapError([("obstacles", str(exc))], self.map.source) from None
+
+        return self._cache.get(("free_space", round(float(inflation), 9)), build)
+
+    @property
+    def distance_field(self) -> DistanceField:
+        """Distance field [m] of the map's true obstacles and walls.
+
+        Raises
+        ------
+        MapError
+            At ``boundary`` if the field would exceed the planner's size limits
+            (:data:`~sharewalk.planning.roadmap.MAX_FIELD_CELLS`; :func:`parse_map`
+            already refuses such maps).
+        """
+        def build() -> DistanceField:
+            try:
+                return DistanceField.build(list(self.obstacle_shapes), self.map.planning_bounds(),
+                                           inside=self.boundary_shape)
+            except TooLarge as exc:
+                raise MapError([("boundary" if self.map.boundary is not None else "", str(exc))],
+                               self.map.source) from None
+
+        return self._cache.get("distance_field", build)
+
+    def prepare(self) -> Planner:
+        """Build what :meth:`plan` needs (inflated free area, roadmap, distance field,
+        blocked area) now; returns the planner."""
+        _ = self.free_space, self.distance_field, self.blocked
+        return self
+
+    def _build_blocked(self) -> BaseGeometry:
+        parts: list[BaseGeometry] = list(self.obstacle_shapes)
+        boundary = self.boundary_shape
+        if boundary is not None:
+            xmin, ymin, xmax, ymax = boundary.bounds
+            pad = 10.0 + max(xmax - xmin, ymax - ymin)
+            outer = shapely.box(xmin - pad, ymin - pad, xmax + pad, ymax + pad)
+            parts.append(outer.difference(boundary))
+        geom = shapely.union_all(parts) if parts else shapely.GeometryCollection()
+        shapely.prepare(geom)
+        return geom
+
+    def _build_free_space(self, inflation: float) -> FreeSpace:
+        boundary = self.boundary_shape
+        if boundary is not None:
+            outer = shapely.buffer(boundary, -inflation, join_style="mitre")
+        else:
+            outer = shapely.box(*self.map.planning_bounds())
+        if self.map.obstacles:
+            inflated = shapely.buffer(np.array(self.obstacle_shapes, dtype=object), inflation, join_style="mitre")
+            outer = shapely.difference(outer, shapely.union_all(inflated))
+        return FreeSpace.build(outer, inflation)
+
+    # ------------------------------------------------------------------ queries
+    def obstacle_at(self, x: float, y: float) -> int | None:
+        """Index of an obstacle containing or touching ``(x, y)`` [m], else ``None``."""
+        hits = shapely.intersects_xy(list(self.obstacle_shapes), x, y) if self.map.obstacles else []
+        idx = np.flatnonzero(hits)
+        return int(idx[0]) if len(idx) else None
+
+    def nearest_obstacle(self, x: float, y: float) -> tuple[str, float]:
+        """Label (``obstacles[2] 'table_2'`` or ``boundary``) and distance [m] of the
+        obstacle or wall nearest to ``(x, y)``."""
+        best = ("boundary", math.inf)
+        pt = shapely.Point(x, y)
+        for k, poly in enumerate(self.obstacle_shapes):
+            d = float(poly.distance(pt))
+            if d < best[1]:
+                best = (self.map.obstacle_label(k), d)
+        boundary = self.boundary_shape
+        if boundary is not None:
+            d = float(boundary.exterior.distance(pt))
+            if d < best[1]:
+                best = ("boundary", d)
+        return best
+
+    def inside_boundary(self, x: float, y: float) -> bool:
+        """Whether ``(x, y)`` [m] lies strictly inside the boundary (always without one)."""
+        boundary = self.boundary_shape
+        return True if boundary is None else bool(shapely.contains_xy(boundary, x, y))
+
+    # ----------------------------------------------------------------- planning
+    def plan(self, start: ArrayLike, goal: str | ArrayLike) -> Plan:
+        """Plan a safe, comfortable path from the walker's pose to a goal.
+
+        Parameters
+        ----------
+        start : (x, y, theta)
+            The walker's pose: rear-axle midpoint [m] and heading [rad]. The path starts
+            there with that heading.
+        goal : str or (x, y)
+            A place of the map by name, or a point [m].
+
+        Returns
+        -------
+        Plan
+
+        Raises
+        ------
+        PlanningError
+            Unknown place, start or goal inside an obstacle or outside the map (for a
+            map without a boundary: outside the area searched, see below), goal not
+            reachable, or no path meeting the clearance and curvature bounds.
+        MapError
+            If the map is too large for the planner's size limits
+            (:mod:`sharewalk.planning.roadmap`; it names the map's file).
+
+        Notes
+        -----
+        The first query builds the roadmap and distance field (:meth:`prepare`). On a
+        map without a boundary the search area is the extent of its obstacles and
+        places padded by :data:`UNBOUNDED_PAD_M`; the start and the goal must lie
+        inside it (a start far outside would make the route, and the planner's arrays
+        along it, arbitrarily long).
+        """
+        t0 = time.perf_counter()
+        params, geometry = self.params, self.geometry
+        x0, y0, th0 = _pose(start)
+        gx, gy, goal_key, goal_name = _goal(self.map, goal)
+        self._check_point(x0, y0, "start")
+        self._check_point(gx, gy, goal_key)
+        if math.hypot(gx - x0, gy - y0) < MIN_TRAVEL_M:
+            raise PlanningError(goal_key, f"the goal ({gx:g}, {gy:g}) is where the walker stands "
+                                f"(closer than {MIN_TRAVEL_M * 100:g} cm): nothing to plan")
+        blocked = self.blocked
+        c0 = float(pose_clearance(blocked, x0, y0, th0, geometry))
+        if c0 < 0:
+            label, _ = self.nearest_obstacle(x0 + geometry.footprint_offset * math.cos(th0),
+                                             y0 + geometry.footprint_offset * math.sin(th0))
+            raise PlanningError("start", f"the walker's footprint at ({x0:g}, {y0:g}, "
+                                f"{math.degrees(th0):.1f} deg) overlaps {label} (clearance {c0:.3f} m)")
+        inflation = self.inflation
+        space = self.free_space
+        field = self.distance_field
+        try:
+            route = space.route((x0, y0), (gx, gy))
+        except NoRoute:
+            raise PlanningError(goal_key, f"unreachable: no collision-free route from ({x0:g}, {y0:g}) to "
+                                f"({gx:g}, {gy:g}) for a footprint of radius {geometry.footprint_radius:g} m "
+                                f"plus a margin of {params.safety_margin:g} m (passages narrower than "
+                                f"{2 * inflation:.2f} m are closed)") from None
+        nodes, s_nodes = resample_route(route)
+        headings = route_headings(nodes, s_nodes, th0)
+        clearance = field_clearance(field, geometry)
+
+        def assemble(pieces: list[Piece]) -> tuple[Path, int]:
+            return Path(pieces, spacing=params.sample_spacing), 0
+
+        def check(path: Path) -> Feasibility:
+            return check_path(path, blocked, geometry, required=params.min_clearance,
+                              max_curvature=params.max_curvature, relaxed_until=float(path.pieces[0].length),
+                              relaxed_required=c0)
+
+        def label(x: float, y: float) -> str:
+            return self.nearest_obstacle(x, y)[0]
+
+        idx, fit, path, feas, inserted = fit_and_repair(nodes, headings, None, params, clearance, assemble, check,
+                                                        label, goal_key)
+        return record_plan(path, nodes[idx], fit, feas, params, t0, goal_name=goal_name, refinements=inserted)
+
+    def replan_around(self, plan_or_path: Plan | Path, obstacle_polygon: ArrayLike | BaseGeometry, *,
+                      walker_s: float) -> Plan:
+        """A new path that avoids an unexpected obstacle with a local detour, keeping
+        clear of this planner's map too (:func:`sharewalk.planning.replan_around`)."""
+        from .replan import detour_around
+
+        return detour_around(plan_or_path, obstacle_polygon, walker_s, self.params, self.geometry, self)
+
+    def _check_point(self, x: float, y: float, key: str) -> None:
+        m = self.map
+        if not self.inside_boundary(x, y):
+            raise PlanningError(key, f"({x:g}, {y:g}) is outside the boundary of map '{m.name}'")
+        if m.boundary is None:
+            xmin, ymin, xmax, ymax = m.planning_bounds()
+            if not (xmin < x < xmax and ymin < y < ymax):
+                raise PlanningError(key, f"({x:g}, {y:g}) is outside the area the planner searches on map "
+                                    f"'{m.name}', which has no boundary: x in ({xmin:g}, {xmax:g}), y in "
+                                    f"({ymin:g}, {ymax:g}) m, its obstacles and places padded by "
+                                    f"{UNBOUNDED_PAD_M:g} m")
+        k = self.obstacle_at(x, y)
+        if k is not None:
+            raise PlanningError(key, f"({x:g}, {y:g}) is inside {m.obstacle_label(k)}")
+
+
+#: The caches of the module-level functions' planners, one per map object (weakly
+#: keyed: they go with the map).
+_SHARED: weakref.WeakKeyDictionary[MapData, _Cache] = weakref.WeakKeyDictionary()
+_SHARED_LOCK = threading.Lock()
+
+
+def planner_for(map: MapData, params: PlannerParams | None = None,
+                geometry: WalkerGeometry | None = None) -> Planner:
+    """A :class:`Planner` for ``map`` sharing the caches of every other planner this
+    function made for the same map object (the module-level functions use it), kept as
+    long as the map is."""
+    with _SHARED_LOCK:
+        cache = _SHARED.get(map)
+        if cache is None:
+            cache = _SHARED[map] = _Cache()
+    planner = Planner(map, params, geometry)
+    planner._cache = cache
+    return planner
+
+
 def planning_bounds(map: MapData) -> tuple[float, float, float, float]:
     """``(xmin, ymin, xmax, ymax)`` [m] of the area the planner searches
     (:meth:`MapData.planning_bounds`): the boundary's bounds, or for an unbounded map
@@ -170,74 +487,35 @@ def planning_bounds(map: MapData) -> tuple[float, float, float, float]:
 
 
 def free_space(map: MapData, inflation: float) -> FreeSpace:
-    """The inflated free area of ``map`` and its roadmap for an inflation radius [m],
-    built once and cached on the map.
-
-    Raises
-    ------
-    MapError
-        At ``obstacles`` if the roadmap would exceed the planner's size limits
-        (:data:`~sharewalk.planning.roadmap.MAX_ROADMAP_SAMPLES`).
-    """
-    def build() -> FreeSpace:
-        try:
-            return _build_free_space(map, inflation)
-        except TooLarge as exc:
-            raise MapError([("obstacles", str(exc))], map.source) from None
-
-    return map.cached(("free_space", round(float(inflation), 9)), build)
+    """The inflated free area of ``map`` and its roadmap for an inflation radius [m]
+    (:meth:`Planner.free_space_for`, cached with :func:`planner_for`)."""
+    return planner_for(map).free_space_for(inflation)
 
 
 def distance_field(map: MapData) -> DistanceField:
-    """Distance field [m] of the true obstacles and walls of ``map``, cached on it.
-
-    Raises
-    ------
-    MapError
-        At ``boundary`` if the field would exceed the planner's size limits
-        (:data:`~sharewalk.planning.roadmap.MAX_FIELD_CELLS`; :func:`parse_map`
-        already refuses such maps).
-    """
-    def build() -> DistanceField:
-        try:
-            return DistanceField.build(list(map.obstacle_shapes), planning_bounds(map), inside=map.boundary_shape)
-        except TooLarge as exc:
-            raise MapError([("boundary" if map.boundary is not None else "", str(exc))], map.source) from None
-
-    return map.cached("distance_field", build)
+    """Distance field [m] of the true obstacles and walls of ``map``
+    (:attr:`Planner.distance_field`, cached with :func:`planner_for`)."""
+    return planner_for(map).distance_field
 
 
-def prepare(map: MapData, params: PlannerParams | None = None, geometry: WalkerGeometry | None = None) -> None:
+def prepare(map: MapData, params: PlannerParams | None = None, geometry: WalkerGeometry | None = None) -> Planner:
     """Build and cache what :func:`plan_path` needs on ``map`` (inflated free area,
-    roadmap, distance field), so that the first query is as fast as the others."""
-    params = params or PlannerParams()
-    geometry = geometry or WalkerGeometry()
-    free_space(map, geometry.footprint_radius + params.safety_margin)
-    distance_field(map)
-
-
-def _build_free_space(map: MapData, inflation: float) -> FreeSpace:
-    if map.boundary_shape is not None:
-        outer = shapely.buffer(map.boundary_shape, -inflation, join_style="mitre")
-    else:
-        outer = shapely.box(*planning_bounds(map))
-    if map.obstacles:
-        inflated = shapely.buffer(np.array(map.obstacle_shapes, dtype=object), inflation, join_style="mitre")
-        outer = shapely.difference(outer, shapely.union_all(inflated))
-    return FreeSpace.build(outer, inflation)
+    roadmap, distance field), so that the first query is as fast as the others
+    (:meth:`Planner.prepare`); returns the planner."""
+    return planner_for(map, params, geometry).prepare()
 
 
 def plan_path(map: MapData, start: ArrayLike, goal: str | ArrayLike, params: PlannerParams | None = None,
               geometry: WalkerGeometry | None = None) -> Plan:
-    """Plan a safe, comfortable path from the walker's pose to a goal.
+    """Plan a safe, comfortable path from the walker's pose to a goal: :meth:`Planner.plan`
+    with the planner of :func:`planner_for` (its caches kept on the map object).
 
     Parameters
     ----------
     map : MapData
         The environment.
     start : (x, y, theta)
-        The walker's pose: rear-axle midpoint [m] and heading [rad]. The path starts
-        there with that heading.
+        The walker's pose: rear-axle midpoint [m] and heading [rad].
     goal : str or (x, y)
         A place of ``map`` by name, or a point [m].
     params : PlannerParams, optional
@@ -251,66 +529,10 @@ def plan_path(map: MapData, start: ArrayLike, goal: str | ArrayLike, params: Pla
 
     Raises
     ------
-    PlanningError
-        Unknown place, start or goal inside an obstacle or outside the map (for a map
-        without a boundary: outside the area searched, see below), goal not
-        reachable, or no path meeting the clearance and curvature bounds.
-    MapError
-        If the map is too large for the planner's size limits
-        (:mod:`sharewalk.planning.roadmap`; it names the map's file).
-
-    Notes
-    -----
-    The first call on a map builds its roadmap and distance field (:func:`prepare`).
-    On a map without a boundary the search area is the extent of its obstacles and
-    places padded by :data:`UNBOUNDED_PAD_M`; the start and the goal must lie inside it
-    (a start far outside would make the route, and the planner's arrays along it,
-    arbitrarily long).
+    PlanningError, MapError
+        As :meth:`Planner.plan`.
     """
-    t0 = time.perf_counter()
-    params = params or PlannerParams()
-    geometry = geometry or WalkerGeometry()
-    x0, y0, th0 = _pose(start)
-    gx, gy, goal_key, goal_name = _goal(map, goal)
-    _check_point(map, x0, y0, "start")
-    _check_point(map, gx, gy, goal_key)
-    if math.hypot(gx - x0, gy - y0) < MIN_TRAVEL_M:
-        raise PlanningError(goal_key, f"the goal ({gx:g}, {gy:g}) is where the walker stands "
-                            f"(closer than {MIN_TRAVEL_M * 100:g} cm): nothing to plan")
-    c0 = float(pose_clearance(map.blocked, x0, y0, th0, geometry))
-    if c0 < 0:
-        label, _ = map.nearest_obstacle(x0 + geometry.footprint_offset * math.cos(th0),
-                                        y0 + geometry.footprint_offset * math.sin(th0))
-        raise PlanningError("start", f"the walker's footprint at ({x0:g}, {y0:g}, "
-                            f"{math.degrees(th0):.1f} deg) overlaps {label} (clearance {c0:.3f} m)")
-    inflation = geometry.footprint_radius + params.safety_margin
-    space = free_space(map, inflation)
-    field = distance_field(map)
-    try:
-        route = space.route((x0, y0), (gx, gy))
-    except NoRoute:
-        raise PlanningError(goal_key, f"unreachable: no collision-free route from ({x0:g}, {y0:g}) to "
-                            f"({gx:g}, {gy:g}) for a footprint of radius {geometry.footprint_radius:g} m "
-                            f"plus a margin of {params.safety_margin:g} m (passages narrower than "
-                            f"{2 * inflation:.2f} m are closed)") from None
-    nodes, s_nodes = resample_route(route)
-    headings = route_headings(nodes, s_nodes, th0)
-    clearance = field_clearance(field, geometry)
-
-    def assemble(pieces: list[Piece]) -> tuple[Path, int]:
-        return Path(pieces, spacing=params.sample_spacing), 0
-
-    def check(path: Path) -> Feasibility:
-        return check_path(path, map.blocked, geometry, required=params.min_clearance,
-                          max_curvature=params.max_curvature, relaxed_until=float(path.pieces[0].length),
-                          relaxed_required=c0)
-
-    def label(x: float, y: float) -> str:
-        return map.nearest_obstacle(x, y)[0]
-
-    idx, fit, path, feas, inserted = fit_and_repair(nodes, headings, None, params, clearance, assemble, check,
-                                                    label, goal_key)
-    return record_plan(path, nodes[idx], fit, feas, params, t0, goal_name=goal_name, refinements=inserted)
+    return planner_for(map, params, geometry).plan(start, goal)
 
 
 def field_clearance(field: DistanceFn, geometry: WalkerGeometry) -> ClearanceFn:
@@ -443,21 +665,3 @@ def _goal(map: MapData, goal: str | ArrayLike) -> tuple[float, float, str, str |
     if arr.shape != (2,) or not np.all(np.isfinite(arr)):
         raise PlanningError("goal", f"expected a place name or two finite numbers (x [m], y [m]), got {goal!r}")
     return float(arr[0]), float(arr[1]), "goal", None
-
-
-def _check_point(map: MapData, x: float, y: float, key: str) -> None:
-    if not map.inside_boundary(x, y):
-        raise PlanningError(key, f"({x:g}, {y:g}) is outside the boundary of map '{map.name}'")
-    if map.boundary is None:
-        xmin, ymin, xmax, ymax = planning_bounds(map)
-        if not (xmin < x < xmax and ymin < y < ymax):
-            raise PlanningError(key, f"({x:g}, {y:g}) is outside the area the planner searches on map "
-                                f"'{map.name}', which has no boundary: x in ({xmin:g}, {xmax:g}), y in "
-                                f"({ymin:g}, {ymax:g}) m, its obstacles and places padded by {UNBOUNDED_PAD_M:g} m")
-    k = map.obstacle_at(x, y)
-    if k is not None:
-        raise PlanningError(key, f"({x:g}, {y:g}) is inside {map.obstacle_label(k)}")
-
-
-def _pose_clearance(map: MapData, geometry: WalkerGeometry, x: float, y: float, theta: float) -> float:
-    return float(pose_clearance(map.blocked, x, y, theta, geometry))

@@ -42,16 +42,7 @@ from .feasibility import Feasibility, check_path, footprint_clearance, piece_joi
 from .fitting import ClearanceFn, HeadingFit, comfort_cost, max_abs_curvature
 from .maps import MapData
 from .params import PlannerParams
-from .planner import (
-    Detour,
-    Plan,
-    PlanningError,
-    distance_field,
-    field_clearance,
-    fit_and_repair,
-    free_space,
-    record_plan,
-)
+from .planner import Detour, Plan, Planner, PlanningError, field_clearance, fit_and_repair, planner_for, record_plan
 from .roadmap import DistanceField, FreeSpace, NoRoute, TooLarge
 from .waypoints import resample_route, route_headings
 
@@ -77,7 +68,9 @@ def replan_around(plan_or_path: Plan | Path, obstacle_polygon: ArrayLike | BaseG
     walker_s : float
         The walker's abscissa on the path [m] (a controller's dynamic-frame ``s``).
     map : MapData, optional
-        The map whose obstacles the detour must also avoid.
+        The map whose obstacles the detour must also avoid (its planner,
+        :func:`~sharewalk.planning.planner.planner_for`, caches its free area and
+        distance field; :meth:`Planner.replan_around` is the same with a planner).
     params : PlannerParams, optional
     geometry : WalkerGeometry, optional
 
@@ -93,9 +86,16 @@ def replan_around(plan_or_path: Plan | Path, obstacle_polygon: ArrayLike | BaseG
         Invalid obstacle or abscissa, an obstacle too close to the walker to go around,
         or no detour keeping the clearance and curvature bounds.
     """
+    if map is not None:
+        return planner_for(map, params, geometry).replan_around(plan_or_path, obstacle_polygon, walker_s=walker_s)
+    return detour_around(plan_or_path, obstacle_polygon, walker_s, params or PlannerParams(),
+                         geometry or WalkerGeometry(), None)
+
+
+def detour_around(plan_or_path: Plan | Path, obstacle_polygon: ArrayLike | BaseGeometry, walker_s: float,
+                  params: PlannerParams, geometry: WalkerGeometry, planner: Planner | None) -> Plan:
+    """:func:`replan_around` with the ``planner`` of the map (``None``: no map)."""
     t0 = time.perf_counter()
-    params = params or PlannerParams()
-    geometry = geometry or WalkerGeometry()
     old = plan_or_path.path if isinstance(plan_or_path, Plan) else plan_or_path
     obstacle = _obstacle(obstacle_polygon)
     s_w = float(walker_s)
@@ -103,7 +103,7 @@ def replan_around(plan_or_path: Plan | Path, obstacle_polygon: ArrayLike | BaseG
         raise PlanningError("walker_s", f"expected an abscissa in [0, {old.length:.3f}] m, got {walker_s!r}")
     s_w = min(max(s_w, 0.0), old.length)
     shapely.prepare(obstacle)
-    blocked_all = obstacle if map is None else shapely.union(map.blocked, obstacle)
+    blocked_all = obstacle if planner is None else shapely.union(planner.blocked, obstacle)
     shapely.prepare(blocked_all)
 
     s = old.s_samples[old.s_samples >= s_w]
@@ -120,9 +120,9 @@ def replan_around(plan_or_path: Plan | Path, obstacle_polygon: ArrayLike | BaseG
                             "walker: too close to go around (stop and re-plan from the walker's pose)")
 
     inflation = geometry.footprint_radius + params.safety_margin
-    if map is not None:
-        base_free = free_space(map, inflation).free
-        map_field: DistanceField | None = distance_field(map)
+    if planner is not None:
+        base_free = planner.free_space_for(inflation).free
+        map_field: DistanceField | None = planner.distance_field
     else:
         base_free = None
         map_field = None
@@ -145,7 +145,7 @@ def replan_around(plan_or_path: Plan | Path, obstacle_polygon: ArrayLike | BaseG
         s_b = min(old.length, s_block1 + factor * params.detour_rejoin)
         try:
             return _detour(old, s_w, s_a, s_b, obstacle, obstacle_inflated, blocked_all, base_free, clearance,
-                           params, geometry, inflation, t0, map)
+                           params, geometry, inflation, t0, planner)
         except PlanningError as exc:
             last_error = exc
         if s_a <= s_w + params.detour_min_lead and s_b >= old.length:
@@ -176,7 +176,7 @@ def remap_abscissa(old_path: Path, new_path: Path, s_old: ArrayLike) -> FloatArr
 def _detour(old: Path, s_w: float, s_a: float, s_b: float, obstacle: BaseGeometry,
             obstacle_inflated: BaseGeometry, blocked_all: BaseGeometry, base_free: BaseGeometry | None,
             clearance: ClearanceFn, params: PlannerParams, geometry: WalkerGeometry, inflation: float, t0: float,
-            map: MapData | None) -> Plan:
+            planner: Planner | None) -> Plan:
     """The path that leaves ``old`` at ``s_a`` and rejoins it at ``s_b`` [m] around the
     obstacle (steps 3 and 4 of the module docstring)."""
     prefix = _cut(old.pieces, 0.0, s_a)
@@ -224,9 +224,9 @@ def _detour(old: Path, s_w: float, s_a: float, s_b: float, obstacle: BaseGeometr
                            max_curvature=detour.max_curvature, curvature_ok=detour.curvature_ok)
 
     def label(x: float, y: float) -> str:
-        if map is None:
+        if planner is None:
             return "the obstacle"
-        name, d_map = map.nearest_obstacle(x, y)
+        name, d_map = planner.nearest_obstacle(x, y)
         return "the obstacle" if float(obstacle.distance(shapely.Point(x, y))) <= d_map else name
 
     idx, fit, path, _, inserted = fit_and_repair(nodes, headings, b[2], params, clearance, assemble, check,
