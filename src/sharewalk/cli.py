@@ -31,7 +31,7 @@ err_console = Console(stderr=True, highlight=False)
 out_console = Console(highlight=False)
 
 
-class InputError(Exception):
+class CommandLineError(Exception):
     """Bad command-line input (exit 2)."""
 
 
@@ -100,11 +100,11 @@ def cmd_experiment(args: argparse.Namespace) -> int:
                                          for n, e in EXPERIMENTS.items()}) + "\n")
         return EXIT_OK
     if args.name not in EXPERIMENTS:
-        raise InputError(f"unknown experiment {args.name!r}; expected one of {sorted(EXPERIMENTS)}")
+        raise CommandLineError(f"unknown experiment {args.name!r}; expected one of {sorted(EXPERIMENTS)}")
     if args.runs is not None and args.runs < 1:
-        raise InputError("--runs: expected an integer >= 1")
+        raise CommandLineError("--runs: expected an integer >= 1")
     if args.seed < 0:
-        raise InputError("--seed: expected an integer >= 0")
+        raise CommandLineError("--seed: expected an integer >= 0")
     with err_console.status(f"running {args.name}", spinner="line"):
         result = run_experiment(args.name, runs=args.runs, seed=args.seed)
     out = FsPath(args.out) if args.out else FsPath("out") / "experiments" / args.name
@@ -123,7 +123,7 @@ def _writing(out: FsPath, write: Callable[[], Any]) -> Any:
     try:
         return write()
     except OSError as exc:
-        raise InputError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
+        raise CommandLineError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
 
 
 def _numbers(text: str, n: int, option: str) -> list[float]:
@@ -134,7 +134,7 @@ def _numbers(text: str, n: int, option: str) -> list[float]:
     except ValueError:
         values = []
     if len(values) != n or not all(math.isfinite(v) for v in values):
-        raise InputError(f"{option}: expected {n} comma-separated numbers, got {text!r}")
+        raise CommandLineError(f"{option}: expected {n} comma-separated numbers, got {text!r}")
     return values
 
 
@@ -144,7 +144,7 @@ def _open_map(name_or_file: str):
     if name_or_file in bundled_maps():
         return load_bundled_map(name_or_file)
     if not FsPath(name_or_file).exists():
-        raise InputError(f"map {name_or_file!r}: no such file, and not a bundled map {bundled_maps()}")
+        raise CommandLineError(f"map {name_or_file!r}: no such file, and not a bundled map {bundled_maps()}")
     return load_map(name_or_file)
 
 
@@ -162,7 +162,7 @@ def cmd_plan(args: argparse.Namespace) -> int:
         m = _open_map(args.map)
         plan = plan_path(m, start=(x, y, math.radians(theta_deg)), goal=goal)
     except (MapError, PlanningError) as exc:
-        raise InputError(str(exc)) from None
+        raise CommandLineError(str(exc)) from None
     out = FsPath(args.out) if args.out else FsPath("out") / "plan"
     data = json_ready(plan.to_json())
     from .viz.plans import plot_plan
@@ -306,9 +306,9 @@ def _finish(runs: dict[str, Result], out: FsPath, as_json: bool) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     if args.batch is not None and args.batch < 1:
-        raise InputError("--batch: expected an integer >= 1")
+        raise CommandLineError("--batch: expected an integer >= 1")
     if args.seed is not None and args.seed < 0:
-        raise InputError("--seed: expected an integer >= 0")
+        raise CommandLineError("--seed: expected an integer >= 0")
     scenario = load_scenario(args.scenario)
     out = FsPath(args.out) if args.out else FsPath("out") / FsPath(args.scenario).stem
     result = _run_scenario(scenario, seed=args.seed, batch=args.batch, show_progress=True)
@@ -326,7 +326,7 @@ def demo_scenario() -> dict[str, Any]:
 
 def cmd_demo(args: argparse.Namespace) -> int:
     if args.seed is not None and args.seed < 0:
-        raise InputError("--seed: expected an integer >= 0")
+        raise CommandLineError("--seed: expected an integer >= 0")
     base = demo_scenario()
     runs: dict[str, Result] = {}
     for strategy in ("none", base["controller"]["strategy"]):
@@ -352,7 +352,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     except ScenarioError as exc:
         err_console.print(f"error: invalid scenario\n{exc}", markup=False)
         return EXIT_INPUT
-    except InputError as exc:
+    except CommandLineError as exc:
         err_console.print(f"error: {exc}", markup=False)
         return EXIT_INPUT
     except KeyboardInterrupt:

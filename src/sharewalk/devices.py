@@ -16,6 +16,7 @@ Devices are the only stateful, imperative objects of the package, as real driver
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Protocol, runtime_checkable
 
 import numpy as np
@@ -135,6 +136,38 @@ class SimulatedBracelets(_SimulatedDevice):
 
     def off(self, t: float) -> None:
         self.command(OFF, t)
+
+
+@dataclass(frozen=True)
+class DeviceMetricNames:
+    """Metric keys of a device's applied command (counted by the loop at every step):
+    ``onsets`` (times it engaged or switched side), ``on_time`` [s], ``mean_on_time`` [s]
+    (``on_time / onsets``) and ``on_fraction`` (of the simulated steps); ``None`` leaves a
+    metric out."""
+
+    onsets: str
+    on_fraction: str
+    on_time: str | None = None
+    mean_on_time: str | None = None
+
+    @classmethod
+    def generic(cls, name: str) -> DeviceMetricNames:
+        """Names for a device without its own: ``<name>_onsets``, ``<name>_time_s``..."""
+        return cls(f"{name}_onsets", f"{name}_time_fraction", f"{name}_time_s", f"mean_{name}_time_s")
+
+
+#: Metric keys of each device command (Table 5.1's braking actions and times, §5.4's
+#: haptic activations); devices not listed get :meth:`DeviceMetricNames.generic` names.
+DEVICE_METRICS: dict[str, DeviceMetricNames] = {
+    "brake": DeviceMetricNames(onsets="braking_actions", on_fraction="brake_time_fraction",
+                               on_time="braking_time_s", mean_on_time="mean_braking_time_s"),
+    "bracelet": DeviceMetricNames(onsets="haptic_activations", on_fraction="haptic_time_fraction"),
+}
+
+
+def device_metric_names(name: str) -> DeviceMetricNames:
+    """The metric keys of the device command ``name``."""
+    return DEVICE_METRICS.get(name) or DeviceMetricNames.generic(name)
 
 
 #: Simulated implementation of each device command name.

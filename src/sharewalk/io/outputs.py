@@ -61,10 +61,10 @@ def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result]) -> dict[str
     np.savez_compressed(files["log"], **arrays)
     save(plot_trajectory(results, names), str(files["trajectory"]))
     save(plot_errors(results, names), str(files["errors"]))
-    if all("ref_right" in r.log for r in results):  # motorized rear wheels (Fig 6.8)
+    if all("wheels" in r.info.get("plots", ()) for r in results):  # motorized rear wheels (Fig 6.8)
         files["wheels"] = out / "wheels.png"
         save(plot_wheel_speeds(results, names), str(files["wheels"]))
-    if single and "i_right" in results[0].log:  # steering motors (Figs 7.14, 7.21)
+    if single and "steering" in results[0].info.get("plots", ()):  # steering motors (Figs 7.14, 7.21)
         from ..viz.steering import plot_currents, plot_steering
 
         w = results[0].walker(0)

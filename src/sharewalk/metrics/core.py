@@ -94,9 +94,11 @@ class DeviceCounter:
     applied command changes: ``onsets`` (changes to a non-zero value: a brake engaging or
     switching wheel, a bracelet starting or switching side), ``switches`` (every change,
     the chattering measure of Fig 5.2) and ``on_steps`` (steps with a non-zero value).
-    Counting starts from the released state and stops when a walker stops."""
+    Counting starts from the released state and stops when a walker stops. ``names`` are
+    the metric keys the device declares (:class:`sharewalk.devices.DeviceMetricNames`)."""
 
-    def __init__(self, batch: int) -> None:
+    def __init__(self, batch: int, names: Any) -> None:
+        self.names = names
         self.prev = np.zeros(batch)
         self.onsets = np.zeros(batch, dtype=np.int64)
         self.switches = np.zeros(batch, dtype=np.int64)
@@ -111,32 +113,31 @@ class DeviceCounter:
 
 
 def device_metrics(counters: dict[str, DeviceCounter], i: int, steps: int, dt: float) -> dict[str, Any]:
-    """Metrics of the applied device commands of walker ``i`` (chapter 5):
-
-    ``braking_actions`` (times a brake engaged or switched wheel), ``braking_time_s``,
-    ``mean_braking_time_s`` (their ratio, Table 5.1), ``brake_time_fraction``,
-    ``haptic_activations`` (times a bracelet started or switched side),
-    ``haptic_time_fraction`` and ``actuator_switches`` (every change of a brake or
-    bracelet command: the chattering measure of Fig 5.2). ``steps`` is the number of
-    simulated steps of the walker."""
+    """Metrics of the applied device commands of walker ``i`` (chapter 5), under the keys
+    each device declares: for the brakes ``braking_actions`` (times a brake engaged or
+    switched wheel), ``braking_time_s``, ``mean_braking_time_s`` (their ratio, Table 5.1),
+    ``brake_time_fraction``; for the bracelets ``haptic_activations`` (times a bracelet
+    started or switched side) and ``haptic_time_fraction``; and ``actuator_switches``
+    (every change of any device command: the chattering measure of Fig 5.2). ``steps`` is
+    the number of simulated steps of the walker."""
     out: dict[str, Any] = {}
-    if "brake" in counters:
-        c = counters["brake"]
+    for c in counters.values():
+        n = c.names
         actions = int(c.onsets[i])
         time = float(c.on_steps[i] * dt)
-        out.update(braking_actions=actions, braking_time_s=time,
-                   mean_braking_time_s=time / actions if actions else 0.0,
-                   brake_time_fraction=float(c.on_steps[i] / steps) if steps else 0.0)
-    if "bracelet" in counters:
-        c = counters["bracelet"]
-        out.update(haptic_activations=int(c.onsets[i]),
-                   haptic_time_fraction=float(c.on_steps[i] / steps) if steps else 0.0)
+        out[n.onsets] = actions
+        if n.on_time is not None:
+            out[n.on_time] = time
+        if n.mean_on_time is not None:
+            out[n.mean_on_time] = time / actions if actions else 0.0
+        out[n.on_fraction] = float(c.on_steps[i] / steps) if steps else 0.0
     if counters:
         out["actuator_switches"] = int(sum(int(c.switches[i]) for c in counters.values()))
     return out
 
 
-def aggregate(per_walker: list[dict[str, Any]], step_metrics: list[Any] | None = None) -> dict[str, Any]:
+def aggregate(per_walker: list[dict[str, Any]], step_metrics: list[Any] | None = None,
+              devices: dict[str, DeviceCounter] | None = None) -> dict[str, Any]:
     """Metrics of a batch: one walker's own, or for several walkers the means of the
     per-walker statistics (including the mean of their standard deviations), the maxima of
     the maxima, *totals* of the counts and durations (interventions, collisions, braking
@@ -157,19 +158,16 @@ def aggregate(per_walker: list[dict[str, Any]], step_metrics: list[Any] | None =
         return float(max(values)) if values else None
     clear = [m["min_clearance_m"] for m in per_walker if m["min_clearance_m"] is not None]
     extra: dict[str, Any] = {}
-    first = per_walker[0]
-    for key in ("braking_actions", "haptic_activations", "actuator_switches"):
-        if key in first:
-            extra[key] = int(sum(m[key] for m in per_walker))
-    for key in ("braking_time_s",):
-        if key in first:
-            extra[key] = float(sum(m[key] for m in per_walker))
-    if "braking_actions" in extra:
-        actions = extra["braking_actions"]
-        extra["mean_braking_time_s"] = extra["braking_time_s"] / actions if actions else 0.0
-    for key in ("brake_time_fraction", "haptic_time_fraction"):
-        if key in first:
-            extra[key] = mean(key)
+    for c in (devices or {}).values():
+        n = c.names
+        extra[n.onsets] = int(sum(m[n.onsets] for m in per_walker))
+        if n.on_time is not None:
+            extra[n.on_time] = float(sum(m[n.on_time] for m in per_walker))
+            if n.mean_on_time is not None:
+                extra[n.mean_on_time] = extra[n.on_time] / extra[n.onsets] if extra[n.onsets] else 0.0
+        extra[n.on_fraction] = mean(n.on_fraction)
+    if devices:
+        extra["actuator_switches"] = int(sum(m["actuator_switches"] for m in per_walker))
     return extra | extra_steps | {
         "duration_s": float(max(m["duration_s"] for m in per_walker)),
         "path_length_m": per_walker[0]["path_length_m"],
@@ -207,7 +205,7 @@ def compute_metrics(log: dict[str, FloatArray], *, path_length: float, dt: float
                           devices=devices, steps=0 if steps is None else int(steps[i]), step_dt=step_dt,
                           step_metrics=step_metrics)
            for i in range(batch)]
-    return aggregate(per, step_metrics), per
+    return aggregate(per, step_metrics, devices), per
 
 
 CORE_METRIC_KEYS = (

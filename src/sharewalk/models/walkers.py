@@ -24,8 +24,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._params import param, validate
-from ..control.base import Command
-from ..noise import NormalStream, plant_seeds
+from ..contract import Command, Observation
+from ..noise import RandomStream, plant_seeds
 from .geometry import WalkerGeometry
 from .kinematics import (
     ackermann_angles,
@@ -49,6 +49,10 @@ class UserIntent(NamedTuple):
     omega: FloatArray
     torque: FloatArray | None = None
 
+    def masked(self, active: NDArray[np.bool_]) -> UserIntent:
+        """The intent with every quantity zero where ``active`` is false (a stopped walker)."""
+        return UserIntent(*(None if a is None else np.where(active, a, 0.0) for a in self))
+
 
 class WalkerState(NamedTuple):
     """Pose of the rear-axle midpoint ``(x, y)`` [m], yaw ``theta`` [rad] (unwrapped) and
@@ -66,6 +70,8 @@ class Motion(NamedTuple):
 
     ``v_meas`` and ``omega_meas`` are what the walker's own sensors (encoders) measured,
     when they differ from the truth; the controller sees them. ``None``: exact sensing.
+    ``actuated`` is the drives' feedback, 1 where the walker's own motors moved it during
+    the step (``None`` for walkers without drive motors).
     """
 
     v: FloatArray
@@ -73,6 +79,7 @@ class Motion(NamedTuple):
     extras: dict[str, FloatArray]
     v_meas: FloatArray | None = None
     omega_meas: FloatArray | None = None
+    actuated: FloatArray | None = None
 
 
 def initial_state(pose: NDArray[np.float64]) -> WalkerState:
@@ -103,6 +110,10 @@ class Walker:
     motor_commands: tuple[str, ...] = ()
     #: Whether the robot can impose an angular velocity.
     imposes_omega = True
+    #: Whether the walker has a steering column (steering encoders, a torque a user can push).
+    has_steering_column = False
+    #: Figure kinds its logs support beyond the trajectory and errors (``sharewalk.viz``).
+    plots: tuple[str, ...] = ()
     #: Parameter dataclass of the walker's hardware (motors, sensors), or ``None``; its
     #: keys join ``[vehicle]`` in scenario files.
     hardware_params: type | None = None
@@ -118,6 +129,13 @@ class Walker:
         """State at the poses ``(B, 3)``; ``seed`` and ``walker_offset`` seed the walker's
         sensor noise (walker ``i`` gets its own stream, as the users do)."""
         return initial_state(pose)
+
+    def observe(self, state: Any, t: float, v: FloatArray, omega: FloatArray,
+                actuated: FloatArray | None = None) -> Observation:
+        """What the walker's sensors tell a controller at time ``t``: the pose (the truth;
+        a localization replaces it), the measured ``v``, ``omega`` and the drives'
+        ``actuated`` feedback (walkers with a steering column add ``phi``, ``phi_rate``)."""
+        return Observation(t, state.x, state.y, state.theta, v, omega, actuated=actuated)
 
     def step(self, state: WalkerState, intent: UserIntent, command: Command,
              dt: float) -> tuple[WalkerState, Motion]:
@@ -156,7 +174,13 @@ class DiffDriveHardware:
 
 
 class DiffDriveState(NamedTuple):
-    """:class:`WalkerState` plus the rear wheel speeds [rad/s] and the encoder noise."""
+    """:class:`WalkerState` plus the rear wheel speeds [rad/s] and the encoder noise.
+
+    **Not a pure value**: ``noise`` is the walker's encoder-noise stream
+    (:class:`~sharewalk.noise.RandomStream`), advanced by every step, so stepping the same
+    saved state twice draws different encoder noise (the rest of the step is pure). To
+    replay a run, ``init`` again with the same seed.
+    """
 
     x: FloatArray
     y: FloatArray
@@ -192,13 +216,14 @@ class DiffDriveWalker(Walker):
     actuators = (MOTOR_RIGHT, MOTOR_LEFT)
     motor_commands = (MOTOR_RIGHT, MOTOR_LEFT)
     hardware_params = DiffDriveHardware
+    plots = ("wheels",)
 
     def init(self, pose: NDArray[np.float64], seed: int | np.random.SeedSequence = 0,
              walker_offset: int = 0) -> DiffDriveState:
         st = initial_state(pose)
         z = np.zeros_like(st.x)
         return DiffDriveState(st.x, st.y, st.theta, st.phi, z, z.copy(),
-                              NormalStream(plant_seeds(seed, len(z), walker_offset)))
+                              RandomStream(plant_seeds(seed, len(z), walker_offset)))
 
     def step(self, state: DiffDriveState, intent: UserIntent, command: Command,
              dt: float) -> tuple[DiffDriveState, Motion]:
@@ -228,7 +253,7 @@ class DiffDriveWalker(Walker):
                   "ref_right": np.where(on, ref_r, 0.0), "ref_left": np.where(on, ref_l, 0.0),
                   "motors_on": on.astype(float)}
         new = DiffDriveState(x, y, th, state.phi, w_r, w_l, state.noise)
-        return new, Motion(v, omega, extras, *wheels_to_unicycle(enc_r, enc_l, r, b))
+        return new, Motion(v, omega, extras, *wheels_to_unicycle(enc_r, enc_l, r, b), actuated=extras["motors_on"])
 
 
 class BrakedWalker(Walker):
@@ -321,7 +346,7 @@ class FrontSteeringWalker(Walker):
     Logged: ``phi``, ``phi_left``/``phi_right`` (2.4), ``phi_rate``, the measured motor
     q-currents ``i_right``/``i_left`` [A] (for (7.23)), their commands
     ``i_ref_right``/``i_ref_left``, the motor mode ``steer_mode`` and ``user_torque``.
-    The steering encoders are exact (``has_steering_sensors``: the controller observes
+    The steering encoders are exact (``has_steering_column``: the controller observes
     ``phi`` and ``phi_rate``).
     """
 
@@ -329,7 +354,8 @@ class FrontSteeringWalker(Walker):
     actuators = (STEER_MODE, STEER_RATE, STEER_TORQUE, STEER_CURRENT_LIMIT)
     motor_commands = actuators
     hardware_params = FrontSteeringHardware
-    has_steering_sensors = True
+    has_steering_column = True
+    plots = ("steering", "currents")
 
     def __init__(self, geometry: WalkerGeometry | None = None, hardware: Any = None) -> None:
         super().__init__(geometry, hardware)
@@ -340,6 +366,11 @@ class FrontSteeringWalker(Walker):
         st = initial_state(pose)
         m = self.motors.init(len(st.x))
         return FrontSteeringState(st.x, st.y, st.theta, m.phi, m.v_phi, m)
+
+    def observe(self, state: Any, t: float, v: FloatArray, omega: FloatArray,
+                actuated: FloatArray | None = None) -> Observation:
+        return Observation(t, state.x, state.y, state.theta, v, omega, phi=state.phi, phi_rate=state.v_phi,
+                           actuated=actuated)
 
     def user_torque(self, state: FrontSteeringState, intent: UserIntent) -> FloatArray:
         """The user's torque on the steering column [N m]: theirs, or the hand model."""

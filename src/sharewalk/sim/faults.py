@@ -43,7 +43,7 @@ from numpy.typing import NDArray
 
 from .._params import param, validate
 from ..control.base import Command, Observation, sanitize
-from ..noise import NormalStream, walker_seeds
+from ..noise import RandomStream, walker_seeds
 
 FloatArray = NDArray[np.float64]
 
@@ -101,7 +101,7 @@ class FaultInjector:
         self.params = params
         root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
         branch = np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key + (_FAULT_BRANCH,))
-        self._draws = NormalStream(walker_seeds(branch, batch, walker_offset), block=256)
+        self._draws = RandomStream(walker_seeds(branch, batch, walker_offset), block=256)
         angle = self._draws.uniform(-np.pi, np.pi) if params.localization_jump_at is not None else np.zeros(batch)
         self._jump = params.localization_jump * np.stack([np.cos(angle), np.sin(angle)])
         self._held: Command | None = None

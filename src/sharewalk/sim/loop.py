@@ -28,9 +28,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._params import ParameterError, param, validate
+from ..contract import Command, Controller
 from ..control.approach import DEFAULT_APPROACH_GAIN, TanhApproach
-from ..control.base import Command, Controller, Observation
-from ..devices import simulated_devices
+from ..devices import device_metric_names, simulated_devices
 from ..geometry.angles import angle_diff
 from ..geometry.path import Path
 from ..metrics.core import DeviceCounter, step_metric_classes
@@ -178,30 +178,22 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
     state = walker.init(pose, seed=seed, walker_offset=walker_offset)
     monitor = TanhApproach(k=monitor_approach_gain)
 
-    steering = bool(getattr(walker, "has_steering_sensors", False))
-
     actuated: FloatArray | None = None  # the drives' feedback: motors on during the last step
-
-    def observe(t: float, st: Any, v: FloatArray, omega: FloatArray) -> Observation:
-        if steering:
-            return Observation(t, st.x, st.y, st.theta, v, omega, phi=st.phi, phi_rate=st.v_phi, actuated=actuated)
-        return Observation(t, st.x, st.y, st.theta, v, omega, actuated=actuated)
-
     zeros = np.zeros(batch)
-    obs0 = observe(0.0, state, zeros, zeros)
+    obs0 = walker.observe(state, 0.0, zeros, zeros)
     user_state = user.init(batch, seed, obs0, walker_offset=walker_offset)
     est_state = None if estimator is None else estimator.init(batch, pose, seed, walker_offset)
     ctrl_state = controller.init(batch, obs0 if estimator is None else estimator.observe(est_state, 0.0, zeros, zeros))
     delay: deque[Command] = deque()
-    names = (*getattr(controller, "actuators", ()), *getattr(controller, "cues", ()))
+    names = (*controller.actuators, *controller.cues)
     passive = Command.passive(batch, names)
     if devices is None:  # motors inside the plant model are not separate devices
         devices = simulated_devices(tuple(n for n in names if n not in walker.motor_commands), batch)
-    counters = {name: DeviceCounter(batch) for name in devices}
+    counters = {name: DeviceCounter(batch, device_metric_names(name)) for name in devices}
     step_classes = step_metric_classes()
-    accumulators = [step_classes[n](batch, walker, path) for n in getattr(controller, "step_metrics", ())]
+    accumulators = [step_classes[n](batch, walker, path) for n in controller.step_metrics]
     steps_run = np.zeros(batch, dtype=np.int64)
-    cue_names = tuple(getattr(controller, "cues", ()))
+    cue_names = tuple(controller.cues)
     cues: dict[str, FloatArray] = {}
 
     active = np.ones(batch, dtype=bool)
@@ -241,10 +233,9 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
         if not active.any():
             break
 
-        obs_true = observe(t, state, v_meas, omega_meas)
+        obs_true = walker.observe(state, t, v_meas, omega_meas, actuated)
         user_state, intent = user.step(user_state, obs_true, dt, cues)
-        intent = intent._replace(v=np.where(active, intent.v, 0.0), omega=np.where(active, intent.omega, 0.0),
-                                 torque=None if intent.torque is None else np.where(active, intent.torque, 0.0))
+        intent = intent.masked(active)
         if est_state is None:
             obs_ctrl = obs_true
         else:
@@ -305,7 +296,7 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
             est_state = estimator.step(est_state, motion, dt)
         cues = applied.actuators  # what the devices do now, felt by the user next step
         state = new_state
-        actuated = motion.extras.get("motors_on")
+        actuated = motion.actuated
         v_meas = motion.v if motion.v_meas is None else motion.v_meas
         omega_meas = motion.omega if motion.omega_meas is None else motion.omega_meas
         if progress is not None and k % report_every == 0:
@@ -319,7 +310,8 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
 
     arrays = log.arrays()
     meta = dict(info or {})
-    meta.setdefault("thresholds", getattr(controller, "plot_thresholds", {}))
+    meta.setdefault("thresholds", dict(controller.plot_thresholds))
+    meta.setdefault("plots", tuple(walker.plots))
     meta["devices"] = devices
     meta["effective_delay_s"] = settings.delay_steps * dt
     metrics, per_walker = compute_metrics(arrays, path_length=path.length, dt=dt * settings.log_every,

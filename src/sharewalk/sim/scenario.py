@@ -28,20 +28,8 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 
 from .._params import ParameterError, param, validate
 from ..control.approach import DEFAULT_APPROACH_GAIN
-from ..control.guidance import (
-    BrakingGuidance,
-    BrakingHapticGuidance,
-    BrakingHapticParams,
-    BrakingParams,
-    ChatteringBraking,
-    ChatteringParams,
-    HapticGuidance,
-    HapticParams,
-)
-from ..control.laws import AttitudeLaw, AttitudeLawParams, SoetantoLaw, SoetantoParams
-from ..control.passivity import PassivityParams, SimulatedPassivity
-from ..control.stiffness import RigidSteering, StiffnessParams, VariableStiffness
-from ..control.strategies import UserOnly, UserOnlyParams
+from ..control.registry import STRATEGIES, StrategySpec
+from ..errors import InputError
 from ..geometry.path import DEFAULT_SPACING_M, Path, PathError
 from ..localization.odometry import OdometryEstimator, OdometryParams
 from ..models.walkers import WALKERS, Walker, WalkerGeometry
@@ -61,15 +49,8 @@ UNIT_SUFFIX = {"s": "_s", "m": "_m", "m/s": "_mps", "rad": "_deg", "rad/s": "_ra
                "Hz": "_hz", "A": "_a"}
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     """Invalid scenario: ``problems`` lists ``(key path, what was expected)``."""
-
-    def __init__(self, problems: list[tuple[str, str]], source: str | None = None) -> None:
-        self.problems = problems
-        self.source = source
-        where = f"{source}: " if source else ""
-        super().__init__("\n".join(f"{where}{key}: {msg}" if key else f"{where}{msg}"
-                                   for key, msg in problems))
 
 
 # ---------------------------------------------------------------- parameter groups
@@ -198,65 +179,17 @@ def _select(data: dict[str, Any], key: str, registry: dict[str, Any], loc: Loc,
 
 
 # ---------------------------------------------------------------- strategies
-StrategyFactory = Callable[..., Any]
-"""``factory(path, keys, loc, problems, geometry=None)``: the strategy built from the
-``[controller]`` keys (without ``strategy``), problems recorded at ``loc``; ``geometry``
-is the walker's :class:`~sharewalk.models.WalkerGeometry` (strategies that need the axle
-length or the front distance read it from there)."""
-
-
-def _simple_strategy(cls: type, params_cls: type) -> StrategyFactory:
-    """Factory of a strategy built as ``cls(path, params_cls(**keys))``."""
-    def build(path: Path, data: dict[str, Any], loc: Loc, problems: list,
-              geometry: WalkerGeometry | None = None) -> Any:
-        params = build_params(params_cls, data, loc, problems)
-        return None if params is None else cls(path, params)
-    return build
-
-
-def _passivity_strategy(path: Path, data: dict[str, Any], loc: Loc, problems: list,
-                        geometry: WalkerGeometry | None = None) -> Any:
-    """``"simulated_passivity"``: needs the axle length ``b`` (slip 2) and wheel radius."""
-    params = build_params(PassivityParams, data, loc, problems)
-    g = geometry or WalkerGeometry()
-    return None if params is None else SimulatedPassivity(path, params, axle_length=g.axle_length,
-                                                          wheel_radius=g.wheel_radius)
-
-
-def _steering_strategy(cls: type, path: Path, data: dict[str, Any], loc: Loc, problems: list,
-                       geometry: WalkerGeometry | None = None) -> Any:
-    """The chapter-7 strategies: need the front-wheel distance ``d`` of (7.1)."""
-    params = build_params(StiffnessParams, data, loc, problems)
-    g = geometry or WalkerGeometry()
-    return None if params is None else cls(path, params, front_distance=g.front_distance)
-
-
-_LAWS = {"attitude": (AttitudeLaw, AttitudeLawParams), "soetanto": (SoetantoLaw, SoetantoParams)}
-
-
-def _strategy_path_following(path: Path, data: dict[str, Any], loc: Loc, problems: list,
-                             geometry: WalkerGeometry | None = None) -> Any:
-    law = _select(data, "law", _LAWS, loc, problems, default="attitude")
-    if law is None:
-        return None
-    cls, params_cls = _LAWS[law]
-    params = build_params(params_cls, data, loc, problems)
-    return None if params is None else cls(path, params)
-
-
-#: Strategy name -> factory(path, controller table without ``strategy``, loc, problems).
-#: Issue-level strategies register themselves here.
-STRATEGIES: dict[str, StrategyFactory] = {
-    "none": _simple_strategy(UserOnly, UserOnlyParams),
-    "path_following": _strategy_path_following,
-    "braking": _simple_strategy(BrakingGuidance, BrakingParams),
-    "braking_chattering": _simple_strategy(ChatteringBraking, ChatteringParams),
-    "haptic": _simple_strategy(HapticGuidance, HapticParams),
-    "braking_haptic": _simple_strategy(BrakingHapticGuidance, BrakingHapticParams),
-    "simulated_passivity": _passivity_strategy,
-    "variable_stiffness": lambda *a, **k: _steering_strategy(VariableStiffness, *a, **k),
-    "rigid_steering": lambda *a, **k: _steering_strategy(RigidSteering, *a, **k),
-}
+def _build_strategy(spec: StrategySpec, path: Path, data: dict[str, Any], loc: Loc, problems: list,
+                    geometry: WalkerGeometry | None) -> Any:
+    """The strategy of a registry record from the ``[controller]`` keys (without
+    ``strategy``): its variant (``law = ...``), its parameters, the walker's geometry."""
+    variant = spec.default_variant
+    if spec.selector is not None:
+        variant = _select(data, spec.selector, dict(spec.params), loc, problems, default=spec.default_variant)
+        if variant is None:
+            return None
+    params = build_params(spec.params[variant], data, loc, problems)
+    return None if params is None else spec.build(path, params, geometry, variant)
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -305,20 +238,6 @@ class MapOptions:
                                                       doc="polygons [[[x, y], ...], ...] in metres, added to the map's")
 
 
-#: Parameter classes behind each strategy's keys (for documentation: ``sharewalk params``).
-STRATEGY_PARAMS: dict[str, list[tuple[str, type]]] = {
-    "none": [("", UserOnlyParams)],
-    "path_following": [('law = "attitude"', AttitudeLawParams), ('law = "soetanto"', SoetantoParams)],
-    "braking": [("", BrakingParams)],
-    "braking_chattering": [("", ChatteringParams)],
-    "haptic": [("", HapticParams)],
-    "braking_haptic": [("", BrakingHapticParams)],
-    "simulated_passivity": [("", PassivityParams)],
-    "variable_stiffness": [("", StiffnessParams)],
-    "rigid_steering": [("", StiffnessParams)],
-}
-
-
 def parameter_groups() -> list[tuple[str, str, type]]:
     """``(section, selector, parameter class)`` for every group of scenario keys."""
     groups: list[tuple[str, str, type]] = [("sim", "", RunOptions), ("sim", "", SimSettings),
@@ -328,8 +247,9 @@ def parameter_groups() -> list[tuple[str, str, type]]:
     groups += [("user", f'model = "{n}"', c) for n, c in USER_MODELS.items()]
     groups += [("user.haptic", 'model = "haptic_responsive"', HapticResponse)]
     groups += [("user.speed", f'profile = "{n}"', c) for n, c in SPEED_PROFILES.items()]
-    for name, entries in STRATEGY_PARAMS.items():
-        groups += [("controller", f'strategy = "{name}"' + (f", {sel}" if sel else ""), c) for sel, c in entries]
+    for name, spec in STRATEGIES.items():
+        groups += [("controller", f'strategy = "{name}"' + (f', {spec.selector} = "{v}"' if spec.selector else ""), c)
+                   for v, c in spec.params.items()]
     groups += [("localization", 'model = "odometry"', OdometryParams)]
     groups += [("faults", "", FaultParams)]
     return groups
@@ -540,21 +460,21 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
     strategy = _select(sec, "strategy", STRATEGIES, ("controller",), problems)
     controller = None
     if strategy and path is not None:
-        controller = STRATEGIES[strategy](path, sec, ("controller",), problems, geometry=geometry)
+        controller = _build_strategy(STRATEGIES[strategy], path, sec, ("controller",), problems, geometry)
     if controller is not None and walker is not None:
         problems.extend(_compatibility(strategy or "", controller, walker))
     if (steering is not None and geometry is not None and hasattr(steering, "front_distance")
             and "front_distance_m" not in user_keys):  # the user steers the walker they push
         steering = dataclasses.replace(steering, front_distance=geometry.front_distance)
-    if steering is not None and walker is not None and getattr(steering, "acts_on", "omega") == "torque" \
-            and not getattr(walker, "has_steering_sensors", False):
+    if steering is not None and walker is not None and steering.acts_on == "torque" \
+            and not walker.has_steering_column:
         problems.append(("user.model", f"'{behaviour}' acts on a steering column, which vehicle.model "
                          f"'{walker.name}' does not have; expected vehicle.model = \"front_steering\""))
 
     if problems:
         raise ScenarioError(problems, source)
     assert path is not None and walker is not None and steering is not None and speed is not None
-    approach = getattr(getattr(controller, "params", None), "approach_gain", DEFAULT_APPROACH_GAIN)
+    approach = DEFAULT_APPROACH_GAIN if controller.approach_gain is None else controller.approach_gain
     return Scenario(path=path, walker=walker, user=SimulatedUser(path, speed, steering),
                     controller=controller, strategy=strategy or "", pose=pose, settings=settings,
                     seed=seed, batch=batch, world=world, monitor_approach_gain=approach,
@@ -593,9 +513,7 @@ def _plan(map_data: Any, pose: tuple[float, float, float], goal: Any, geometry: 
     try:
         return plan_path(map_data, start=(pose[0], pose[1], heading),
                          goal=goal if isinstance(goal, str) else tuple(goal), geometry=geometry).path
-    except PlanningError as exc:
-        problems.append(("path.plan_to", str(exc)))
-    except ValueError as exc:
+    except (PlanningError, ValueError) as exc:
         problems.append(("path.plan_to", str(exc)))
     return None
 
@@ -622,11 +540,11 @@ def _start_problems(path: Path, walker: Walker, world: World | None, pose: tuple
 
 def _compatibility(strategy: str, controller: Any, walker: Walker) -> list[tuple[str, str]]:
     out = []
-    if getattr(controller, "imposes_omega", False) and not walker.imposes_omega:
+    if controller.imposes_omega and not walker.imposes_omega:
         out.append(("controller.strategy", f"'{strategy}' imposes an angular velocity, which "
                     f"vehicle.model '{walker.name}' cannot do; expected a vehicle among "
                     f"{sorted(n for n, c in WALKERS.items() if c.imposes_omega)}"))
-    missing = [a for a in getattr(controller, "actuators", ()) if a not in walker.actuators]
+    missing = [a for a in controller.actuators if a not in walker.actuators]
     if missing:
         out.append(("controller.strategy", f"'{strategy}' drives {missing}, which vehicle.model "
                     f"'{walker.name}' does not have"))

@@ -1,6 +1,6 @@
 """Simulated people: forward-speed profiles, steering behaviours, seeded noise."""
 
-from ..noise import NormalStream, walker_seeds
+from ..noise import NormalStream, RandomStream, walker_seeds
 from .haptic import HapticResponse, HapticResponsiveSteering, draw_population, population_table
 from .speed import SPEED_PROFILES, ConstantSpeed, OscillatingSpeed, StopAndGo
 from .steer_torque import (
@@ -19,6 +19,7 @@ __all__ = [
     "USER_MODELS", "HapticResponse", "HapticResponsiveSteering", "draw_population", "population_table",
     "SPEED_PROFILES", "STEER_TORQUE_USERS", "SteerTorqueConstant", "SteerTorqueCooperative",
     "SteerTorqueStraighten", "STEERING_BEHAVIOURS", "ConstantSpeed", "DriftSteering", "FollowSteering",
-    "NormalStream", "OscillatingSpeed", "PersistentSteering", "SimulatedUser", "StopAndGo", "StraightSteering",
+    "NormalStream", "RandomStream", "OscillatingSpeed", "PersistentSteering", "SimulatedUser", "StopAndGo",
+    "StraightSteering",
     "UserState", "walker_seeds",
 ]

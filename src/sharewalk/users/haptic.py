@@ -41,7 +41,7 @@ from numpy.typing import NDArray
 from .._params import param, validate
 from ..control.base import Observation
 from ..geometry.path import Path
-from ..noise import NormalStream
+from ..noise import RandomStream
 from .steering import DriftSteering
 
 FloatArray = NDArray[np.float64]
@@ -78,7 +78,7 @@ class WalkerTraits(NamedTuple):
     sigma: FloatArray
 
 
-def draw_population(steering: HapticResponsiveSteering, noise: NormalStream) -> WalkerTraits:
+def draw_population(steering: HapticResponsiveSteering, noise: RandomStream) -> WalkerTraits:
     """Each walker's traits: the nominal values scaled by factors uniform in
     ``[1 - spread, 1 + spread]`` drawn from the walker's own stream."""
     h = steering.haptic
@@ -113,12 +113,12 @@ class HapticResponsiveSteering(DriftSteering):
     def __post_init__(self) -> None:
         validate(self)
 
-    def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> HapticUserState:
+    def init(self, batch: int, path: Path, noise: RandomStream, obs: Observation | None) -> HapticUserState:
         traits = draw_population(self, noise)
         z = np.zeros(batch)
         return HapticUserState(np.full(batch, self.bias), z, z, z, z, z, traits)
 
-    def step(self, state: HapticUserState, obs: Observation, dt: float, noise: NormalStream,
+    def step(self, state: HapticUserState, obs: Observation, dt: float, noise: RandomStream,
              cues: Mapping[str, Any] | None = None) -> tuple[HapticUserState, FloatArray]:
         tr = state.traits
         a = math.exp(-dt / self.tau)
@@ -147,7 +147,7 @@ def population_table(steering: HapticResponsiveSteering, batch: int, seed: int =
     """The traits each walker of a batch would draw (for reports), SI units."""
     from ..noise import walker_seeds
 
-    tr = draw_population(steering, NormalStream(walker_seeds(seed, batch)))
+    tr = draw_population(steering, RandomStream(walker_seeds(seed, batch)))
     return [{"reaction_s": float(tr.reaction[i]), "turn_rate_radps": float(tr.turn_rate[i]),
              "comply_probability": float(tr.comply[i]), "confuse_probability": float(tr.confuse[i]),
              "sigma_radps": float(tr.sigma[i])} for i in range(batch)]

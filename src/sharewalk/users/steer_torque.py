@@ -27,7 +27,7 @@ from .._params import param, validate
 from ..control.base import Observation
 from ..geometry.path import Path
 from ..models.geometry import WalkerGeometry
-from ..noise import NormalStream
+from ..noise import RandomStream
 
 FloatArray = NDArray[np.float64]
 
@@ -48,7 +48,7 @@ class _TorqueUser:
     def __post_init__(self) -> None:
         validate(self)
 
-    def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> Any:
+    def init(self, batch: int, path: Path, noise: RandomStream, obs: Observation | None) -> Any:
         return None
 
 
@@ -60,7 +60,7 @@ class SteerTorqueConstant(_TorqueUser):
                              "torque'; magnitude chosen)", doc="torque on the steering column, positive "
                              "counter-clockwise", ge=-20.0, le=20.0)
 
-    def step(self, state: None, obs: Observation, dt: float, noise: NormalStream,
+    def step(self, state: None, obs: Observation, dt: float, noise: RandomStream,
              cues: Mapping[str, Any] | None = None) -> tuple[None, FloatArray]:
         return None, np.full(np.shape(obs.x), self.torque_nm)
 
@@ -72,7 +72,7 @@ class SteerTorqueStraighten(_TorqueUser):
     gain_nm_per_rad: float = param(10.0, unit="N m/rad", symbol="", source="§7.5 (-10 phi); plausible range chosen",
                                    doc="stiffness with which the user straightens the wheel", ge=0.0, le=500.0)
 
-    def step(self, state: None, obs: Observation, dt: float, noise: NormalStream,
+    def step(self, state: None, obs: Observation, dt: float, noise: RandomStream,
              cues: Mapping[str, Any] | None = None) -> tuple[None, FloatArray]:
         return None, -self.gain_nm_per_rad * _phi(obs)
 
@@ -108,11 +108,11 @@ class SteerTorqueCooperative(_TorqueUser):
 
         return RigidSteering(path, StiffnessParams(), front_distance=self.front_distance)
 
-    def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> Any:
+    def init(self, batch: int, path: Path, noise: RandomStream, obs: Observation | None) -> Any:
         ref = self._reference(path)
         return ref, ref.init(batch, obs), None, np.zeros(batch)
 
-    def step(self, state: Any, obs: Observation, dt: float, noise: NormalStream,
+    def step(self, state: Any, obs: Observation, dt: float, noise: RandomStream,
              cues: Mapping[str, Any] | None = None) -> tuple[Any, FloatArray]:
         ref, ref_state, felt, extra = state
         ref_state, cmd = ref.step(ref_state, obs, dt)

@@ -19,7 +19,7 @@ from ..control.approach import DEFAULT_APPROACH_GAIN
 from ..control.base import Observation
 from ..control.laws import AttitudeLaw, AttitudeLawParams
 from ..geometry.path import Path
-from ..noise import NormalStream
+from ..noise import RandomStream
 
 FloatArray = NDArray[np.float64]
 
@@ -28,10 +28,12 @@ FloatArray = NDArray[np.float64]
 class StraightSteering:
     """``"straight"``: the user never turns (``omega = 0``)."""
 
-    def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> None:
+    acts_on = "omega"  # steers the turning rate (not a column torque)
+
+    def init(self, batch: int, path: Path, noise: RandomStream, obs: Observation | None) -> None:
         return None
 
-    def step(self, state: None, obs: Observation, dt: float, noise: NormalStream,
+    def step(self, state: None, obs: Observation, dt: float, noise: RandomStream,
              cues: Mapping[str, Any] | None = None) -> tuple[None, FloatArray]:
         return None, np.zeros_like(obs.x)
 
@@ -50,6 +52,8 @@ class DriftSteering:
     braking guidance with 5/40 degree thresholds has to correct every few seconds.
     """
 
+    acts_on = "omega"  # steers the turning rate (not a column torque)
+
     sigma: float = param(0.25, unit="rad/s", symbol="sigma_omega", source="chosen (§5.3.2); plausible range chosen",
                          doc="stationary std of the angular velocity", ge=0.0, le=5.0)
     tau: float = param(0.5, unit="s", symbol="tau", source="chosen (§5.3.2); plausible range chosen",
@@ -60,10 +64,10 @@ class DriftSteering:
     def __post_init__(self) -> None:
         validate(self)
 
-    def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> FloatArray:
+    def init(self, batch: int, path: Path, noise: RandomStream, obs: Observation | None) -> FloatArray:
         return np.full(batch, self.bias)
 
-    def step(self, state: FloatArray, obs: Observation, dt: float, noise: NormalStream,
+    def step(self, state: FloatArray, obs: Observation, dt: float, noise: RandomStream,
              cues: Mapping[str, Any] | None = None) -> tuple[FloatArray, FloatArray]:
         a = math.exp(-dt / self.tau)
         omega = self.bias + a * (state - self.bias) + self.sigma * math.sqrt(1.0 - a * a) * noise.next()
@@ -74,6 +78,8 @@ class DriftSteering:
 class FollowSteering:
     """``"follow"``: the user steers as the attitude law (6.2) would, with their own gains
     (a person corrects more gently than the robot: ``kappa = 1`` by default)."""
+
+    acts_on = "omega"  # steers the turning rate (not a column torque)
 
     kappa: float = param(1.0, unit="1/m", symbol="kappa", source="(6.2); plausible range chosen",
                          doc="user's attitude gain", gt=0.0, le=100.0)
@@ -89,11 +95,11 @@ class FollowSteering:
         return AttitudeLaw(path, AttitudeLawParams(kappa=self.kappa, kappa_x=self.kappa_x,
                                                    approach_gain=self.approach_gain))
 
-    def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> Any:
+    def init(self, batch: int, path: Path, noise: RandomStream, obs: Observation | None) -> Any:
         law = self._law(path)
         return (law, law.init(batch, obs))
 
-    def step(self, state: Any, obs: Observation, dt: float, noise: NormalStream,
+    def step(self, state: Any, obs: Observation, dt: float, noise: RandomStream,
              cues: Mapping[str, Any] | None = None) -> tuple[Any, FloatArray]:
         law, law_state = state
         law_state, cmd = law.step(law_state, obs, dt)
@@ -108,16 +114,18 @@ class PersistentSteering:
     velocity through a first-order lag of time constant ``tau`` (a person's reaction;
     it also keeps encoder noise from building up a random walk in the user's turning)."""
 
+    acts_on = "omega"  # steers the turning rate (not a column torque)
+
     tau: float = param(0.2, unit="s", symbol="", source="chosen (§6.6); plausible range chosen",
                        doc="time the user takes to adopt the walker's turning rate", gt=0.0, le=60.0)
 
     def __post_init__(self) -> None:
         validate(self)
 
-    def init(self, batch: int, path: Path, noise: NormalStream, obs: Observation | None) -> FloatArray:
+    def init(self, batch: int, path: Path, noise: RandomStream, obs: Observation | None) -> FloatArray:
         return np.zeros(batch)
 
-    def step(self, state: FloatArray, obs: Observation, dt: float, noise: NormalStream,
+    def step(self, state: FloatArray, obs: Observation, dt: float, noise: RandomStream,
              cues: Mapping[str, Any] | None = None) -> tuple[FloatArray, FloatArray]:
         a = 1.0 - math.exp(-dt / self.tau)
         omega = state + a * (np.where(np.isfinite(obs.omega), obs.omega, state) - state)
