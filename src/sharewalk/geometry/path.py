@@ -26,7 +26,6 @@ from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import cKDTree
 
 from .angles import wrap_angle
 
@@ -192,7 +191,7 @@ class Path:
         self.length = float(s_start)
         self._s[-1] = self.length
         self._last = len(self._s) - 2
-        self._tree = cKDTree(np.column_stack([self._x, self._y]))
+        self._kdtree = None  # built at the first global projection (scipy.spatial imports slowly)
         # segment chords for projection
         self._seg_dx = np.diff(self._x)
         self._seg_dy = np.diff(self._y)
@@ -201,6 +200,14 @@ class Path:
         # theta, kappa, dkappa, dkappa/2, kappa/2, dkappa/6, x, y
         self._table = np.column_stack([self._th, self._k, self._dk, 0.5 * self._dk, 0.5 * self._k,
                                        self._dk / 6.0, self._x, self._y])
+
+    def _tree(self):  # type: ignore[no-untyped-def]
+        """The k-d tree of the samples, for the global search of :meth:`project`."""
+        if self._kdtree is None:
+            from scipy.spatial import cKDTree
+
+            self._kdtree = cKDTree(np.column_stack([self._x, self._y]))
+        return self._kdtree
 
     @classmethod
     def line(cls, start: ArrayLike, end: ArrayLike, **kw: float) -> Path:
@@ -369,7 +376,7 @@ class Path:
         if not (np.all(np.isfinite(px)) and np.all(np.isfinite(py))):
             raise ValueError("projection of a non-finite point")
         k = min(candidates, len(self._s))
-        _, idx = self._tree.query(np.column_stack([px, py]), k=k)
+        _, idx = self._tree().query(np.column_stack([px, py]), k=k)
         idx = np.asarray(idx).reshape(len(px), k)
         seg = np.concatenate([idx - 1, idx], axis=1)
         np.clip(seg, 0, self._last, out=seg)

@@ -33,7 +33,6 @@ from numbers import Real
 from typing import Any
 
 import numpy as np
-import shapely
 from numpy.typing import NDArray
 
 FloatArray = NDArray[np.float64]
@@ -126,6 +125,8 @@ def validate_polygon(value: Any) -> FloatArray:
     if len(repeated):
         j = int(repeated[0])
         raise PolygonError(f"vertices {int(first[inverse.ravel()[j]])} and {j} coincide; expected a simple polygon")
+    import shapely  # only here: the control core imports this module without shapely
+
     centred = arr - arr.mean(axis=0)
     if np.linalg.svd(centred, compute_uv=False)[-1] <= 1e-9 * max(1.0, float(np.abs(centred).max())):
         raise PolygonError("the polygon has no area (its vertices are collinear)")

@@ -4,17 +4,18 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-import matplotlib.pyplot as plt
+import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
 
 from ..geometry.path import Path
+from .plots import subplots
 
 
 def plot_lateral_with_critical_distances(runs: Mapping[str, tuple[dict, float]]) -> Figure:
     """l(t) of one walker per configuration, with the critical distances ``+-l_o`` (Fig 5.9)."""
-    fig, ax = plt.subplots(figsize=(9, 4.5))
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, ax = subplots(figsize=(9, 4.5))
+    colours = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
     for (label, (w, lo)), c in zip(runs.items(), colours, strict=False):
         ax.plot(w["t"], w["l_y"], color=c, lw=1.2, label=f"{label} (l_o = {lo:.2f} m)")
         for sign in (1, -1):
@@ -29,7 +30,7 @@ def plot_lateral_with_critical_distances(runs: Mapping[str, tuple[dict, float]])
 
 def plot_trajectories_with_excerpt(path: Path, runs: Mapping[str, dict], excerpt_m: float = 8.0) -> Figure:
     """Whole trajectories and an excerpt of their first metres (Fig 5.7)."""
-    fig, axes = plt.subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [2, 1]})
+    fig, axes = subplots(1, 2, figsize=(12, 4.5), gridspec_kw={"width_ratios": [2, 1]})
     pl = path.polyline()
     styles = [":", "-", "--", "-."]
     for ax in axes:
@@ -54,7 +55,7 @@ def plot_trajectories_with_excerpt(path: Path, runs: Mapping[str, dict], excerpt
 
 def plot_guidance_bars(rows: list[dict], strategies: list[str]) -> Figure:
     """Interventions and percentage of active time per strategy and device (Fig 5.17)."""
-    fig, axes = plt.subplots(1, 2, figsize=(10, 4))
+    fig, axes = subplots(1, 2, figsize=(10, 4))
     for ax, key, ylabel in ((axes[0], "interventions", "interventions per run"),
                             (axes[1], "active [%]", "time active [%]")):
         x = np.arange(len(strategies))
@@ -74,7 +75,7 @@ def plot_guidance_bars(rows: list[dict], strategies: list[str]) -> Figure:
 def plot_overlaid_trajectories(path: Path, runs: Mapping[str, dict], start: tuple[float, float, float] | None = None
                                ) -> Figure:
     """Several trajectories on one figure with the path (Fig 6.5, Fig 7.7)."""
-    fig, ax = plt.subplots(figsize=(10, 5))
+    fig, ax = subplots(figsize=(10, 5))
     pl = path.polyline()
     ax.plot(pl[:, 0], pl[:, 1], "k-", lw=2.0, alpha=0.35, label="path")
     styles = ["-", "--", "-.", ":"]

@@ -4,9 +4,10 @@ from __future__ import annotations
 
 from typing import Any
 
-import matplotlib.pyplot as plt
 import numpy as np
 from matplotlib.figure import Figure
+
+from .plots import subplots
 
 
 def plot_map(ax: Any, m: Any) -> None:
@@ -23,7 +24,7 @@ def plot_map(ax: Any, m: Any) -> None:
 
 def plot_plan(m: Any, plan: Any, footprint_radius: float = 0.4) -> Figure:
     """The map, the planned path, its waypoints and the band swept by the footprint."""
-    fig, ax = plt.subplots(figsize=(7, 6))
+    fig, ax = subplots(figsize=(7, 6))
     plot_map(ax, m)
     pl = plan.path.polyline()
     th = plan.path.samples.theta

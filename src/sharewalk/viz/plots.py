@@ -3,16 +3,21 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
-import matplotlib
+import numpy as np
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.collections import LineCollection  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+from ..sim.result import Result
 
-from ..sim.result import Result  # noqa: E402
+
+def subplots(*grid: int, figsize: tuple[float, float], **kw: Any) -> tuple[Figure, Any]:
+    """A figure and its axes without pyplot: no global figure registry and no backend
+    switch (``matplotlib.use``), so figures display inline in Jupyter and nothing leaks."""
+    fig = Figure(figsize=figsize)
+    return fig, fig.subplots(*grid, **kw)
+
 
 USER_COLOUR = "tab:blue"
 ROBOT_COLOUR = "tab:red"
@@ -30,7 +35,7 @@ def plot_trajectory(results: Result | Sequence[Result], labels: Sequence[str] | 
     """Path, obstacles and trajectories coloured by who holds the authority (blue: the
     user, red: the robot), one panel per result."""
     rs, labels = _labelled(results, labels)
-    fig, axes = plt.subplots(1, len(rs), figsize=(6.0 * len(rs), 5.0), squeeze=False)
+    fig, axes = subplots(1, len(rs), figsize=(6.0 * len(rs), 5.0), squeeze=False)
     for ax, r, label in zip(axes[0], rs, labels, strict=False):
         pl = r.path.polyline()
         ax.plot(pl[:, 0], pl[:, 1], "k--", lw=1.0, label="path")
@@ -93,7 +98,7 @@ def plot_errors(results: Result | Sequence[Result], labels: Sequence[str] | None
     """``e_theta`` [deg] and ``l_y`` [m] against time, with the strategy's thresholds
     (hysteresis ``theta_q1``, ``theta_q2``...) drawn as horizontal lines."""
     rs, labels = _labelled(results, labels)
-    fig, axes = plt.subplots(2, len(rs), figsize=(6.0 * len(rs), 5.5), squeeze=False, sharex="col")
+    fig, axes = subplots(2, len(rs), figsize=(6.0 * len(rs), 5.5), squeeze=False, sharex="col")
     for col, (r, label) in enumerate(zip(rs, labels, strict=False)):
         w = r.walker(walker)
         t = w["t"]
@@ -142,7 +147,7 @@ def plot_wheel_speeds(results: Result | Sequence[Result], labels: Sequence[str] 
     by the encoders (dash-dotted), robot-in-control windows shaded, ``p`` and ``q``
     scaled. ``last``: show only the last seconds, as the thesis does (30 s)."""
     rs, labels = _labelled(results, labels)
-    fig, axes = plt.subplots(2, len(rs), figsize=(6.0 * len(rs), 5.5), squeeze=False, sharex="col")
+    fig, axes = subplots(2, len(rs), figsize=(6.0 * len(rs), 5.5), squeeze=False, sharex="col")
     for col, (r, label) in enumerate(zip(rs, labels, strict=False)):
         w = r.walker(walker)
         t = w["t"]
@@ -175,4 +180,3 @@ def plot_wheel_speeds(results: Result | Sequence[Result], labels: Sequence[str] 
 
 def save(fig: Figure, path: str) -> None:
     fig.savefig(path, dpi=110)
-    plt.close(fig)

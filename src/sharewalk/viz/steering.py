@@ -5,9 +5,11 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 
-import matplotlib.pyplot as plt
+import matplotlib
 import numpy as np
 from matplotlib.figure import Figure
+
+from .plots import subplots
 
 RIGID_COLOUR = "tab:red"
 
@@ -21,7 +23,7 @@ def _shade_rigid(ax, w: dict) -> None:
 
 def plot_stiffness(runs: Mapping[str, dict]) -> Figure:
     """``kappa_p`` (7.16) against time for each run, in the compliant mode (Fig 7.8)."""
-    fig, ax = plt.subplots(figsize=(9, 4))
+    fig, ax = subplots(figsize=(9, 4))
     for label, w in runs.items():
         kp = np.where(w["ctrl.q"] < 0.5, w["ctrl.kappa_p"], np.nan)
         ax.plot(w["t"], kp, lw=1.2, label=label)
@@ -36,7 +38,7 @@ def plot_stiffness(runs: Mapping[str, dict]) -> Figure:
 
 def plot_steering(runs: Mapping[str, dict]) -> Figure:
     """``phi`` against ``phi_d`` (7.11) and the mode ``q`` for each run (Figs 7.13, 7.21)."""
-    fig, axes = plt.subplots(len(runs), 1, figsize=(9, 2.6 * len(runs)), squeeze=False, sharex=True)
+    fig, axes = subplots(len(runs), 1, figsize=(9, 2.6 * len(runs)), squeeze=False, sharex=True)
     for ax, (label, w) in zip(axes[:, 0], runs.items(), strict=False):
         ax.plot(w["t"], np.degrees(w["phi"]), color="k", lw=1.1, label="phi")
         if "ctrl.phi_d" in w:
@@ -54,7 +56,7 @@ def plot_steering(runs: Mapping[str, dict]) -> Figure:
 def plot_currents(runs: Mapping[str, dict]) -> Figure:
     """Right and left motor q-currents, commanded and measured, with the rigid mode shaded
     (Figs 7.14, 7.17)."""
-    fig, axes = plt.subplots(len(runs), 1, figsize=(9, 2.8 * len(runs)), squeeze=False, sharex=True)
+    fig, axes = subplots(len(runs), 1, figsize=(9, 2.8 * len(runs)), squeeze=False, sharex=True)
     for ax, (label, w) in zip(axes[:, 0], runs.items(), strict=False):
         for side, colour in (("right", "tab:blue"), ("left", "tab:orange")):
             ax.plot(w["t"], w[f"i_ref_{side}"], color=colour, lw=1.6, alpha=0.6, label=f"i_{side[0]} commanded")
@@ -71,8 +73,8 @@ def plot_currents(runs: Mapping[str, dict]) -> Figure:
 
 def plot_reference_angles(runs: Mapping[str, dict], stop: tuple[float, float] | None = None) -> Figure:
     """Commanded reference and actual steering angle of each run (§7.6.1), with the stop."""
-    fig, ax = plt.subplots(figsize=(9, 4))
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    fig, ax = subplots(figsize=(9, 4))
+    colours = matplotlib.rcParams["axes.prop_cycle"].by_key()["color"]
     for (label, w), c in zip(runs.items(), colours, strict=False):
         ax.plot(w["t"], np.degrees(w["ctrl.phi_ref"]), color=c, lw=1.0, ls="--", label=f"{label}: reference")
         ax.plot(w["t"], np.degrees(w["phi"]), color=c, lw=1.4, label=f"{label}: phi")
