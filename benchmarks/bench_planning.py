@@ -9,8 +9,10 @@ Run from the repository root::
 
 The figures
 -----------
-1. ``prepare``: building what the planner caches on a map (inflated free area, its
-   medial-axis roadmap, the distance field), once per map: wall time [ms].
+1. ``prepare``: building what the map's :class:`~sharewalk.planning.Planner` caches
+   (inflated free area, its medial-axis roadmap, the distance field, the blocked area),
+   once per map: wall time [ms]. :func:`plan_path` then uses these caches (one per map
+   object, :func:`~sharewalk.planning.planner_for`).
 2. ``department``: :func:`sharewalk.planning.plan_path` for queries across the
    ``department`` map after :func:`prepare` (route search, waypoint selection, heading
    optimization, exact clearance check, path sampling). Each query is timed
@@ -59,7 +61,6 @@ from sharewalk.planning import (
     prepare,
     replan_around,
 )
-from sharewalk.planning.planner import free_space
 
 TARGET_MS = 50.0
 INFLATION_M = WalkerGeometry().footprint_radius + PlannerParams().safety_margin
@@ -139,9 +140,9 @@ def hall_with_boxes(n: int, rng: np.random.Generator) -> MapData:
 def _growth_row(m: MapData, queries: list[tuple[tuple[float, float], str]], n_base: int,
                 repeats: int) -> dict[str, Any]:
     t = time.perf_counter()
-    prepare(m)
+    planner = prepare(m)
     prep = (time.perf_counter() - t) * 1e3
-    space = free_space(m, INFLATION_M)
+    space = planner.free_space_for(INFLATION_M)
     times, ok = [], 0
     for (x, y), goal in queries:
         route = space.route((x, y), m.places[goal])

@@ -34,9 +34,14 @@ def plant_seeds(seed: int | np.random.SeedSequence, batch: int,
     return walker_seeds(branch, batch, offset)
 
 
-class NormalStream:
-    """Standard normal (and uniform) draws of shape ``(B,)`` per call, one independent
-    stream per walker."""
+class RandomStream:
+    """Standard normal and uniform draws of shape ``(B,)`` per call, one independent
+    stream per walker.
+
+    A stream is *stateful* (it is a generator): stepping a saved state that holds one twice
+    draws different numbers. States that hold one say so (``DiffDriveState.noise``, the
+    users' ``UserState.noise``); rebuild them with ``init`` and the same seed to replay.
+    """
 
     def __init__(self, seeds: list[np.random.SeedSequence], block: int = 512) -> None:
         self._gens = [np.random.default_rng(s) for s in seeds]
@@ -57,6 +62,10 @@ class NormalStream:
     def uniform(self, low: float, high: float) -> NDArray[np.float64]:
         """One uniform draw per walker (for parameters drawn once at the start)."""
         return np.array([g.uniform(low, high) for g in self._gens])
+
+
+#: The former name of :class:`RandomStream` (it draws uniforms too).
+NormalStream = RandomStream
 
 
 class _Blocks:

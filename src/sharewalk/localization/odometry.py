@@ -30,7 +30,7 @@ from numpy.typing import NDArray
 from .._params import param, validate
 from ..control.base import Observation
 from ..models.walkers import Motion, WalkerGeometry
-from ..noise import NormalStream, walker_seeds
+from ..noise import RandomStream, walker_seeds
 
 FloatArray = NDArray[np.float64]
 
@@ -57,7 +57,7 @@ class OdometryState(NamedTuple):
     y: FloatArray
     theta: FloatArray
     P: FloatArray  # (B, 3, 3) covariance of (x, y, theta), (3.1)
-    noise: NormalStream
+    noise: RandomStream
 
 
 def odometry_update(x: FloatArray, y: FloatArray, theta: FloatArray, P: FloatArray,
@@ -105,7 +105,7 @@ class OdometryEstimator:
         pose = np.asarray(pose, dtype=float).reshape(batch, 3)
         root = seed if isinstance(seed, np.random.SeedSequence) else np.random.SeedSequence(seed)
         # a stream of its own, independent of the user's
-        noise = NormalStream(walker_seeds(np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key + (2**31,)),
+        noise = RandomStream(walker_seeds(np.random.SeedSequence(root.entropy, spawn_key=root.spawn_key + (2**31,)),
                                           batch, walker_offset))
         p = self.params
         P = np.zeros((batch, 3, 3))
