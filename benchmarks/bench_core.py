@@ -33,7 +33,12 @@ The figures
    and the final metrics included). Reported: simulated steps per second and
    walker-steps per second; the real-time factor (simulated time / wall time) is in the
    details. For information; no target.
-5. ``demo``: ``sharewalk demo --out <tmpdir>`` end to end as a subprocess (interpreter
+5. ``sim_memory_b1000``: the peak memory (``tracemalloc``) of the ``sim_b1000`` run,
+   once keeping its log in memory (the default) and once with ``keep_log=False`` (the
+   metrics from running statistics: ``sharewalk run --no-log``). Reported: the peak of
+   the metrics-only run [MiB]; the full-log peak and their ratio are in the details. For
+   information; no target.
+6. ``demo``: ``sharewalk demo --out <tmpdir>`` end to end as a subprocess (interpreter
    start-up, imports, two 1-walker simulations, metrics, ``log.npz`` and two PNG
    figures). Reported: median wall time [s]. **Target: <= 10 s.**
 
@@ -268,6 +273,31 @@ def bench_sim(key: str, label: str, path: Path, batch: int, duration: float,
                   stats=st)
 
 
+def bench_sim_memory(key: str, label: str, path: Path, batch: int, duration: float) -> Figure:
+    """Peak traced memory of one ``simulate_walkers`` call with and without its log."""
+    import tracemalloc
+
+    walker = UnicycleWalker()
+    user = SimulatedUser(path, ConstantSpeed(mean=1.0), DriftSteering())
+    law = AttitudeLaw(path)
+    pose = np.tile([0.0, 0.3, 0.0], (batch, 1))
+    simulate_walkers(path, walker, user, law, pose[:2], SimSettings(duration=0.1), seed=1)  # warm-up
+    peaks = {}
+    for keep in (True, False):
+        tracemalloc.start()
+        try:
+            simulate_walkers(path, walker, user, law, pose, SimSettings(duration=duration), seed=1, keep_log=keep)
+            peaks[keep] = tracemalloc.get_traced_memory()[1] / 2**20
+        finally:
+            tracemalloc.stop()
+    st = {"batch": batch, "simulated_s": duration, "full_log_peak_mib": peaks[True],
+          "metrics_only_peak_mib": peaks[False], "ratio": peaks[True] / peaks[False]}
+    return Figure(key, label, peaks[False], "MiB",
+                  detail=f"full log {peaks[True]:.1f} MiB ({st['ratio']:.0f}x); "
+                         f"{duration:g} s simulated",
+                  stats=st)
+
+
 def sharewalk_command() -> list[str]:
     """The ``sharewalk`` console script next to this interpreter, else on PATH, else
     ``python -m sharewalk.cli``."""
@@ -324,6 +354,9 @@ def run_all(cfg: Config, status: Callable[[str], None]) -> list[Figure]:
         ("simulation loop, batch 1,000", lambda: bench_sim(
             "sim_b1000", "simulate_walkers, B=1,000", path, 1000, cfg.sim_duration_b1000,
             cfg.sim_repeats_b1000)),
+        ("simulation memory, batch 1,000", lambda: bench_sim_memory(
+            "sim_memory_b1000", "simulate_walkers, B=1,000, keep_log=False (peak)", path, 1000,
+            cfg.sim_duration_b1000)),
         ("sharewalk demo", lambda: bench_demo(cfg.demo_repeats)),
     ]
     for what, bench in steps:

@@ -56,6 +56,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--batch", type=int, default=None, help="override [sim] batch (walkers)")
     run.add_argument("--json", action="store_true",
                      help="print only the metrics, as one JSON object, on stdout")
+    run.add_argument("--no-log", dest="no_log", action="store_true",
+                     help="keep no per-step log: metrics only (metrics.json; no log.npz and no figures, "
+                          "which draw the log), in memory that does not grow with the duration")
     exp = sub.add_parser("experiment", help="run a named experiment reproducing a table or figure of the "
                                             "thesis (--list to list them)")
     exp.add_argument("name", nargs="?", help="experiment name")
@@ -267,10 +270,10 @@ def _progress(enabled: bool) -> tuple[Callable[[float], None] | None, Callable[[
 
 
 def _run_scenario(scenario: Scenario, *, seed: int | None, batch: int | None,
-                  show_progress: bool) -> Result:
+                  show_progress: bool, keep_log: bool = True) -> Result:
     update, close = _progress(show_progress)
     try:
-        return simulate(scenario, seed=seed, batch=batch, progress=update)
+        return simulate(scenario, seed=seed, batch=batch, progress=update, keep_log=keep_log)
     finally:
         close()
 
@@ -301,7 +304,10 @@ def _finish(runs: dict[str, Result], out: FsPath, as_json: bool) -> None:
         sys.stdout.write(json.dumps(json_ready(metrics)) + "\n")
     else:
         out_console.print(_metrics_table(runs))
-        out_console.print("wrote " + ", ".join(str(f) for f in files.values()))
+        out_console.print("wrote " + ", ".join(str(f) for f in files.values()), markup=False)
+        for reason in dict.fromkeys(files.skipped.values()):  # each reason once, with its files
+            skipped = [name for name, why in files.skipped.items() if why == reason]
+            out_console.print(f"skipped {', '.join(skipped)}: {reason}", markup=False)
 
 
 def cmd_run(args: argparse.Namespace) -> int:
@@ -311,7 +317,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise CommandLineError("--seed: expected an integer >= 0")
     scenario = load_scenario(args.scenario)
     out = FsPath(args.out) if args.out else FsPath("out") / FsPath(args.scenario).stem
-    result = _run_scenario(scenario, seed=args.seed, batch=args.batch, show_progress=True)
+    result = _run_scenario(scenario, seed=args.seed, batch=args.batch, show_progress=True, keep_log=not args.no_log)
     _finish({scenario.strategy: result}, out, args.json)
     return EXIT_OK
 

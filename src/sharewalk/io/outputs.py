@@ -4,6 +4,10 @@
 
 ``log.npz`` is columnar and loads in one call: ``np.load("log.npz")`` gives a mapping of
 ``(T, B)`` arrays (for several runs, keys are prefixed ``<run>/``).
+
+A run that kept no log (``keep_log=False``, ``sharewalk run --no-log``) has only its
+metrics: ``log.npz`` and every figure (they all draw the per-step log) are skipped, and
+the returned :class:`OutputFiles` says so in ``skipped``.
 """
 
 from __future__ import annotations
@@ -35,24 +39,42 @@ def json_ready(value: Any) -> Any:
     return value
 
 
-def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result]) -> dict[str, FsPath]:
-    """Write the four output files for one run (``runs`` of length 1) or several runs
-    shown side by side (metrics keyed by run name)."""
-    from ..viz.plots import plot_errors, plot_trajectory, plot_wheel_speeds, save
+class OutputFiles(dict[str, FsPath]):
+    """The files :func:`write_outputs` wrote, by name (``"metrics"``, ``"log"``,
+    ``"trajectory"``...), and in ``skipped`` those it did not write, by name, with the
+    reason (``{"log": "...", "trajectory": "..."}`` for a run without a log)."""
 
+    def __init__(self, files: Mapping[str, FsPath] | None = None, skipped: Mapping[str, str] | None = None) -> None:
+        super().__init__(files or {})
+        self.skipped: dict[str, str] = dict(skipped or {})
+
+
+#: Why :func:`write_outputs` skips the log and the figures of a run without a log.
+NO_LOG = "the run kept no per-step log (keep_log=False, sharewalk run --no-log)"
+
+
+def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result]) -> OutputFiles:
+    """Write the output files for one run (``runs`` of length 1) or several runs shown
+    side by side (metrics keyed by run name): ``metrics.json``, ``log.npz`` and the
+    figures. When a run kept no log, only ``metrics.json``: the log and the figures, which
+    all draw the log, are listed in the result's ``skipped``."""
     out = FsPath(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names = list(runs)
     results = [runs[n] for n in names]
     single = len(results) == 1
     metrics = results[0].metrics if single else {n: runs[n].metrics for n in names}
-    files = {
-        "metrics": out / "metrics.json",
-        "log": out / "log.npz",
-        "trajectory": out / "trajectory.png",
-        "errors": out / "errors.png",
-    }
+    wheels = all("wheels" in r.info.get("plots", ()) for r in results)  # motorized rear wheels (Fig 6.8)
+    steering = single and "steering" in results[0].info.get("plots", ())  # steering motors (Figs 7.14, 7.21)
+    figures = ("trajectory", "errors") + (("wheels",) if wheels else ()) + (("steering", "currents") if steering else ())
+    files = OutputFiles({"metrics": out / "metrics.json"})
     files["metrics"].write_text(json.dumps(json_ready(metrics), indent=2) + "\n", encoding="utf-8")
+    if not all(r.has_log for r in results):
+        files.skipped.update(dict.fromkeys(("log", *figures), NO_LOG))
+        return files
+    from ..viz.plots import plot_errors, plot_trajectory, plot_wheel_speeds, save
+
+    files.update({"log": out / "log.npz", **{f: out / f"{f}.png" for f in figures}})
     arrays: dict[str, np.ndarray] = {}
     for n, r in runs.items():
         prefix = "" if single else f"{n}/"
@@ -61,16 +83,13 @@ def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result]) -> dict[str
     np.savez_compressed(files["log"], **arrays)
     save(plot_trajectory(results, names), str(files["trajectory"]))
     save(plot_errors(results, names), str(files["errors"]))
-    if all("wheels" in r.info.get("plots", ()) for r in results):  # motorized rear wheels (Fig 6.8)
-        files["wheels"] = out / "wheels.png"
+    if wheels:
         save(plot_wheel_speeds(results, names), str(files["wheels"]))
-    if single and "steering" in results[0].info.get("plots", ()):  # steering motors (Figs 7.14, 7.21)
+    if steering:
         from ..viz.steering import plot_currents, plot_steering
 
         w = results[0].walker(0)
-        files["steering"] = out / "steering.png"
         save(plot_steering({names[0]: w}), str(files["steering"]))
-        files["currents"] = out / "currents.png"
         save(plot_currents({names[0]: w}), str(files["currents"]))
     return files
 

@@ -1,7 +1,8 @@
-"""Simulation: the loop, worlds with obstacles, scenarios and results."""
+"""Simulation: the loop, worlds with obstacles, scenarios, results and log writers."""
 
 from .loop import SimSettings, simulate_walkers
 from .result import Result
 from .world import World
+from .writers import LogWriter, MemoryWriter, NpzWriter
 
-__all__ = ["Result", "SimSettings", "World", "simulate_walkers"]
+__all__ = ["LogWriter", "MemoryWriter", "NpzWriter", "Result", "SimSettings", "World", "simulate_walkers"]

@@ -13,6 +13,12 @@ At every step ``k`` (time ``t = k dt``):
 5. the walker plant integrates one step.
 
 Everything is batch-first: ``pose`` is ``(B, 3)`` and every logged array is ``(T, B)``.
+
+Every ``log_every`` steps the loop builds one row of the log (``(B,)`` arrays by column)
+and hands it to its writers (:mod:`sharewalk.sim.writers`): by default a
+:class:`~sharewalk.sim.writers.MemoryWriter`, whose ``(T, B)`` arrays are
+``Result.log``; with ``keep_log=False`` only the streaming statistics the metrics need
+(:class:`~sharewalk.metrics.core.LogStatistics`); and any writers passed in.
 """
 
 from __future__ import annotations
@@ -33,11 +39,12 @@ from ..control.approach import DEFAULT_APPROACH_GAIN, TanhApproach
 from ..devices import device_metric_names, simulated_devices
 from ..geometry.angles import angle_diff
 from ..geometry.path import Path
-from ..metrics.core import DeviceCounter, step_metric_classes
+from ..metrics.core import DeviceCounter, LogStatistics, step_metric_classes
 from ..models.walkers import Walker
 from .faults import FaultInjector, FaultParams
 from .result import Result, compute_metrics
 from .world import World
+from .writers import LOG_COLUMNS, LogWriter, MemoryWriter
 
 FloatArray = NDArray[np.float64]
 
@@ -108,7 +115,8 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
                      devices: dict[str, Any] | None = None,
                      progress: Callable[[float], None] | None = None,
                      info: dict[str, Any] | None = None,
-                     memory_budget: int | None = None, faults: FaultParams | None = None) -> Result:
+                     memory_budget: int | None = None, faults: FaultParams | None = None,
+                     writers: Sequence[LogWriter] | None = None, keep_log: bool = True) -> Result:
     """Simulate a batch of walkers on one path.
 
     Parameters
@@ -145,7 +153,18 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     memory_budget : int, optional
         Most memory [bytes] the run may need (default :func:`default_memory_budget`). A
         large run is first estimated (:func:`estimate_run_bytes`); beyond the budget it is
-        refused with a :class:`ResourceLimitError` before anything big is allocated.
+        refused with a :class:`ResourceLimitError` before anything big is allocated. The
+        estimate counts the in-memory log of ``keep_log`` only, not what ``writers`` keep.
+    writers : sequence of LogWriter, optional
+        Writers (:mod:`sharewalk.sim.writers`: ``begin``, ``write(row)``, ``end``) that
+        receive every logged row, whatever ``keep_log``; e.g.
+        :class:`~sharewalk.sim.writers.NpzWriter` streams the log to disk.
+    keep_log : bool
+        Keep the whole log in memory as ``result.log`` (default). With ``False`` the loop
+        keeps only the running statistics the metrics need
+        (:class:`~sharewalk.metrics.core.LogStatistics`, ``O(B)`` memory whatever the
+        duration): the metrics are the same (to about 1e-15 relative) and ``result.log``
+        is empty (``{}``; ``result.has_log`` is false).
 
     Raises
     ------
@@ -157,10 +176,13 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     if not np.all(np.isfinite(pose)):
         raise ValueError("initial poses must be finite")
     kwargs = dict(seed=seed, world=world, monitor_approach_gain=monitor_approach_gain, walker_offset=walker_offset,
-                  estimator=estimator, devices=devices, progress=progress, info=info, faults=faults)
+                  estimator=estimator, devices=devices, progress=progress, info=info, faults=faults,
+                  writers=tuple(writers or ()), keep_log=bool(keep_log))
     budget = default_memory_budget() if memory_budget is None else int(memory_budget)
-    if _lower_bound_bytes(settings, len(pose)) > PROBE_THRESHOLD_BYTES or len(pose) * _MIN_WALKER_BYTES > budget:
-        need = estimate_run_bytes(path, walker, user, controller, pose, settings, world=world, estimator=estimator)
+    if (_lower_bound_bytes(settings, len(pose), keep_log) > PROBE_THRESHOLD_BYTES
+            or len(pose) * _MIN_WALKER_BYTES > budget):
+        need = estimate_run_bytes(path, walker, user, controller, pose, settings, world=world, estimator=estimator,
+                                  keep_log=keep_log)
         if need.total > budget:
             raise ResourceLimitError(need, budget, len(pose), settings)
     return _simulate(path, walker, user, controller, pose, settings, **kwargs)
@@ -170,7 +192,8 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
               settings: SimSettings, *, seed: int | np.random.SeedSequence, world: World | None,
               monitor_approach_gain: float, walker_offset: int, estimator: Any,
               devices: dict[str, Any] | None, progress: Callable[[float], None] | None,
-              info: dict[str, Any] | None, faults: FaultParams | None = None) -> Result:
+              info: dict[str, Any] | None, faults: FaultParams | None = None,
+              writers: tuple[LogWriter, ...] = (), keep_log: bool = True) -> Result:
     """The loop of :func:`simulate_walkers`, without the memory check."""
     batch = len(pose)
     injector = FaultInjector(faults, batch, seed, walker_offset) if faults is not None and faults.any else None
@@ -202,7 +225,11 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
     min_clearance = np.full(batch, np.inf)
     v_meas = zeros.copy()
     omega_meas = zeros.copy()
-    log = _Log(settings.steps, settings.log_every, batch)
+    log: MemoryWriter | LogStatistics = MemoryWriter() if keep_log else LogStatistics()
+    sinks = (log, *writers)
+    every = settings.log_every
+    for w in sinks:
+        w.begin(batch, settings.steps // every + 1, every)
     report_every = max(1, settings.steps // 100)
 
     s_static = path.project(state.x, state.y).s
@@ -268,7 +295,7 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
         for acc in accumulators:
             acc.update(active, command, applied, motion, intent, proj.s)
 
-        if log.wants(k):
+        if k % every == 0:
             theta_tilde = angle_diff(state.theta, proj.theta_d)
             row = {
                 "t": np.full(batch, t), "x": state.x, "y": state.y, "theta": state.theta,
@@ -291,7 +318,8 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
                 if obs_ctrl.covariance is not None:
                     row["est.sigma_xy"] = np.sqrt(obs_ctrl.covariance[:, 0, 0] + obs_ctrl.covariance[:, 1, 1])
                     row["est.sigma_theta"] = np.sqrt(obs_ctrl.covariance[:, 2, 2])
-            log.append(row)
+            for w in sinks:
+                w.write(row)
         if est_state is not None:
             est_state = estimator.step(est_state, motion, dt)
         cues = applied.actuators  # what the devices do now, felt by the user next step
@@ -308,13 +336,16 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
     if progress is not None:
         progress(1.0)
 
-    arrays = log.arrays()
+    for w in sinks:
+        w.end()
+    arrays = log.arrays() if isinstance(log, MemoryWriter) else {}
+    logged = arrays if isinstance(log, MemoryWriter) else log  # the metrics' source: the log or its statistics
     meta = dict(info or {})
     meta.setdefault("thresholds", dict(controller.plot_thresholds))
     meta.setdefault("plots", tuple(walker.plots))
     meta["devices"] = devices
     meta["effective_delay_s"] = settings.delay_steps * dt
-    metrics, per_walker = compute_metrics(arrays, path_length=path.length, dt=dt * settings.log_every,
+    metrics, per_walker = compute_metrics(logged, path_length=path.length, dt=dt * settings.log_every,
                                           completed=completed, collided=collided,
                                           min_clearance=min_clearance if world is not None else None,
                                           devices=counters, steps=steps_run, step_dt=dt,
@@ -360,9 +391,11 @@ def default_memory_budget() -> int:
 
 @dataclass(frozen=True)
 class MemoryEstimate:
-    """Memory [bytes] a run needs: ``log`` (the logged columns over the run) and ``work``
-    (states and per-step temporaries of the batch); ``columns`` is the number of logged
-    columns and ``per_walker`` the working bytes of one walker."""
+    """Memory [bytes] a run needs: ``log`` (the logged columns over the run, kept in
+    memory; 0 for a run with ``keep_log=False``) and ``work`` (states, per-step
+    temporaries and the metrics' accumulators of the batch); ``columns`` is the number
+    of logged columns kept in memory (0 without a log) and ``per_walker`` the working
+    bytes of one walker."""
 
     log: int
     work: int
@@ -395,19 +428,23 @@ class ResourceLimitError(ValueError):
         super().__init__(msg)
 
 
-def _lower_bound_bytes(settings: SimSettings, batch: int) -> int:
-    return settings.log_bytes(batch, columns=len(LOG_COLUMNS)) + batch * _MIN_WALKER_BYTES
+def _lower_bound_bytes(settings: SimSettings, batch: int, keep_log: bool = True) -> int:
+    log = settings.log_bytes(batch, columns=len(LOG_COLUMNS)) if keep_log else 0
+    return log + batch * _MIN_WALKER_BYTES
 
 
 def estimate_run_bytes(path: Path, walker: Walker, user: Any, controller: Controller, pose: ArrayLike2D,
-                       settings: SimSettings, *, world: World | None = None, estimator: Any = None) -> MemoryEstimate:
+                       settings: SimSettings, *, world: World | None = None, estimator: Any = None,
+                       keep_log: bool = True) -> MemoryEstimate:
     """Estimate the memory of a run from two short probe runs of the same parts.
 
     The probes simulate :data:`_PROBE_STEPS` steps of small batches (copies of the first
     pose, fresh simulated devices) under ``tracemalloc``: after a warm-up run, the
     difference of the peaks of two batch sizes per walker is the working memory of one
     walker (states, random streams, log rows and every temporary of a step), and the
-    probe's log gives the real number of columns.
+    probe's log gives the real number of columns. The log is counted only when the run
+    keeps it in memory (``keep_log``, as :func:`simulate_walkers`); the probes of a run
+    without it run without it too (its metrics' accumulators are working memory).
     """
     import tracemalloc
 
@@ -415,7 +452,7 @@ def estimate_run_bytes(path: Path, walker: Walker, user: Any, controller: Contro
     batch = len(pose)
     probe_settings = dataclasses.replace(settings, duration=_PROBE_STEPS * settings.dt, log_every=1)
     peaks = []
-    columns = len(LOG_COLUMNS)
+    columns = len(LOG_COLUMNS) if keep_log else 0
     was_tracing = tracemalloc.is_tracing()
     if not was_tracing:
         tracemalloc.start()
@@ -425,7 +462,7 @@ def estimate_run_bytes(path: Path, walker: Walker, user: Any, controller: Contro
             base, _ = tracemalloc.get_traced_memory()
             res = _simulate(path, walker, user, controller, np.tile(pose[0], (b, 1)), probe_settings, seed=0,
                             world=world, monitor_approach_gain=DEFAULT_APPROACH_GAIN, walker_offset=0,
-                            estimator=estimator, devices=None, progress=None, info=None)
+                            estimator=estimator, devices=None, progress=None, info=None, keep_log=keep_log)
             peaks.append(tracemalloc.get_traced_memory()[1] - base)
             columns = max(columns, len(res.log))
             del res
@@ -433,37 +470,5 @@ def estimate_run_bytes(path: Path, walker: Walker, user: Any, controller: Contro
         if not was_tracing:
             tracemalloc.stop()
     per_walker = max((peaks[2] - peaks[1]) / (_PROBE_BATCHES[2] - _PROBE_BATCHES[1]), float(_MIN_WALKER_BYTES))
-    log = settings.log_bytes(batch, columns=columns)
+    log = settings.log_bytes(batch, columns=columns) if keep_log else 0
     return MemoryEstimate(log=int(log), work=int(per_walker * batch), columns=columns, per_walker=per_walker)
-
-
-class _Log:
-    """Preallocated (T, B) columns filled row by row."""
-
-    def __init__(self, steps: int, every: int, batch: int) -> None:
-        self.every = every
-        self.capacity = steps // every + 1
-        self.batch = batch
-        self.cols: dict[str, FloatArray] = {}
-        self.n = 0
-
-    def wants(self, k: int) -> bool:
-        return k % self.every == 0
-
-    def append(self, row: dict[str, FloatArray]) -> None:
-        for key, val in row.items():
-            col = self.cols.get(key)
-            if col is None:
-                col = self.cols[key] = np.full((self.capacity, self.batch), np.nan)
-            col[self.n] = val
-        self.n += 1
-
-    def arrays(self) -> dict[str, FloatArray]:
-        out = {k: np.empty((0, self.batch)) for k in LOG_COLUMNS}  # an empty run still has its columns
-        out.update({k: v[: self.n] for k, v in self.cols.items()})
-        return out
-
-
-#: Columns every log has (see :class:`~sharewalk.sim.result.Result`).
-LOG_COLUMNS = ("t", "x", "y", "theta", "v", "omega", "s", "l_y", "distance", "theta_tilde", "e_theta",
-               "authority", "active", "v_user", "omega_user")

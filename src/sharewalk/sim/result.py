@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import importlib
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -11,7 +12,20 @@ from numpy.typing import NDArray
 from ..geometry.path import Path
 from ..metrics.core import compute_metrics
 
-__all__ = ["Result", "compute_metrics"]
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
+__all__ = ["PLOT_KINDS", "Result", "compute_metrics"]
+
+#: The figures :meth:`Result.plot` draws, with the function of :mod:`sharewalk.viz` that
+#: draws each (module, name, whether it takes the result itself or a walker's log).
+PLOT_KINDS: dict[str, tuple[str, str, str]] = {
+    "trajectory": ("sharewalk.viz.plots", "plot_trajectory", "result"),
+    "errors": ("sharewalk.viz.plots", "plot_errors", "result"),
+    "wheels": ("sharewalk.viz.plots", "plot_wheel_speeds", "result"),
+    "steering": ("sharewalk.viz.steering", "plot_steering", "walker"),
+    "currents": ("sharewalk.viz.steering", "plot_currents", "walker"),
+}
 
 
 @dataclass
@@ -28,6 +42,7 @@ class Result:
         ``v_user``, ``omega_user`` (what the user did), hardware columns (``brake``,
         ``wheel_right``, ``phi``...), strategy signals ``ctrl.<name>`` (its dynamic-frame
         ``e_theta``, ``l_y``, hybrid states) and applied device commands ``act.<name>``.
+        Empty (``{}``) for a run with ``keep_log=False`` (see :attr:`has_log`).
     metrics : dict
         Batch metrics (see :mod:`sharewalk.metrics.core`).
     per_walker : list of dict
@@ -44,9 +59,46 @@ class Result:
 
     @property
     def batch(self) -> int:
-        return self.log["t"].shape[1]
+        """Number of walkers."""
+        return self.log["t"].shape[1] if self.has_log else len(self.per_walker)
+
+    @property
+    def has_log(self) -> bool:
+        """Whether the run kept its per-step log (false with ``keep_log=False``)."""
+        return "t" in self.log
+
+    def _need_log(self, what: str) -> None:
+        if not self.has_log:
+            raise ValueError(f"{what} needs the per-step log, which this run did not keep (keep_log=False); "
+                             "simulate with keep_log=True, or pass a writer (sharewalk.sim.writers)")
 
     def walker(self, i: int = 0) -> dict[str, NDArray[np.float64]]:
         """The log of walker ``i`` as (T,) arrays, trimmed to the steps it was active."""
+        self._need_log("Result.walker")
         mask = self.log["active"][:, i] > 0.5
         return {k: v[mask, i] for k, v in self.log.items()}
+
+    def plot(self, kind: str = "trajectory", **kwargs: Any) -> Figure:
+        """A matplotlib ``Figure`` of the run (without pyplot: display it in Jupyter or
+        ``fig.savefig(...)``). ``kind``: ``"trajectory"`` (path, obstacles, trajectories
+        coloured by who holds the authority), ``"errors"`` (``e_theta`` and ``l_y``
+        against time, with the thresholds), ``"wheels"`` (rear wheel speeds, diff-drive
+        walkers), ``"steering"`` and ``"currents"`` (front-steering walkers, of walker
+        ``walker=0``). ``kwargs`` go to the function of :mod:`sharewalk.viz` that draws it
+        (:data:`PLOT_KINDS`), e.g. ``walkers=5`` or ``walker=2``.
+
+        Needs matplotlib, imported here and not before: the simulation core never loads
+        it. A run with ``keep_log=False`` has nothing to draw (``ValueError``).
+        """
+        if kind not in PLOT_KINDS:
+            raise ValueError(f"unknown plot kind {kind!r}; expected one of {sorted(PLOT_KINDS)}")
+        self._need_log(f"Result.plot({kind!r})")
+        module, name, takes = PLOT_KINDS[kind]
+        # the one reference of the core to the outer layer: by name and only when asked,
+        # so that importing sharewalk.sim never imports sharewalk.viz nor matplotlib
+        draw = getattr(importlib.import_module(module), name)
+        if takes == "walker":
+            i = int(kwargs.pop("walker", 0))
+            label = self.info.get("strategy", "run")
+            return draw({label: self.walker(i)}, **kwargs)
+        return draw(self, **kwargs)

@@ -16,7 +16,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import tomllib
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path as FsPath
 from typing import Any
@@ -375,8 +375,13 @@ def load_scenario(path: str | FsPath) -> Scenario:
 
 
 def simulate(scenario: Scenario, *, seed: int | None = None, batch: int | None = None,
-             progress: Callable[[float], None] | None = None) -> Result:
-    """Run a scenario; ``seed`` and ``batch`` override the file's ``[sim]`` values."""
+             progress: Callable[[float], None] | None = None, keep_log: bool = True,
+             writers: Sequence[Any] = ()) -> Result:
+    """Run a scenario; ``seed`` and ``batch`` override the file's ``[sim]`` values.
+
+    ``keep_log=False`` keeps only what the metrics need (``Result.log`` is empty); the
+    ``writers`` (:mod:`sharewalk.sim.writers`, e.g. an ``NpzWriter``) get every logged row.
+    """
     b = scenario.batch if batch is None else int(batch)
     pose = np.tile(np.asarray(scenario.pose, dtype=float), (b, 1))
     info = {"strategy": scenario.strategy, "vehicle": scenario.walker.name,
@@ -387,7 +392,7 @@ def simulate(scenario: Scenario, *, seed: int | None = None, batch: int | None =
                                 seed=scenario.seed if seed is None else int(seed),
                                 world=scenario.world, monitor_approach_gain=scenario.monitor_approach_gain,
                                 estimator=scenario.estimator, progress=progress, info=info,
-                                faults=scenario.faults)
+                                faults=scenario.faults, keep_log=keep_log, writers=list(writers) or None)
     except ResourceLimitError as exc:
         key = {"batch": "sim.batch", "duration": "sim.duration_s"}[exc.key]
         raise ScenarioError([(key, str(exc))], scenario.source) from None
