@@ -110,3 +110,23 @@ def test_a_broken_walker_fails_with_a_clear_message():
 
     with pytest.raises(ContractError, match="must move at its user's forward speed"):
         check_walker(Stuck())
+
+
+def test_every_controller_class_takes_path_params_geometry():
+    """Issue 11: one constructor shape; the walker's geometry gives b and d."""
+    from sharewalk.control.steering_experiments import PositionSteering, PositionSteeringParams, SingularSteering
+    from sharewalk.models import WalkerGeometry
+
+    g = WalkerGeometry(axle_length=0.6, wheel_radius=0.12, front_distance=0.7)
+    for spec in STRATEGIES.values():
+        for variant in spec.variants():
+            ctrl = spec.build(PATH, None, g, variant)
+            for attr, want in (("axle_length", 0.6), ("wheel_radius", 0.12), ("front_distance", 0.7)):
+                if hasattr(ctrl, attr):
+                    assert getattr(ctrl, attr) == want, (spec.name, attr)
+    assert PositionSteering(PATH, PositionSteeringParams(position_gain=4.0), g).position_gain == 4.0
+    assert SingularSteering(PATH, None, g).front_distance == 0.7
+    from sharewalk.control.stiffness import VariableStiffness
+
+    with pytest.raises(TypeError, match="geometry must be a WalkerGeometry.*front_distance=0.6"):
+        VariableStiffness(PATH, None, 0.6)  # the old positional front distance is told what to do

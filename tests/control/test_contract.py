@@ -42,12 +42,12 @@ FACTORIES = {
     # short user windows, so that the robot acts within the few steps of these tests
     "simulated_passivity": lambda p: SimulatedPassivity(p, PassivityParams(user_window_max=0.03,
                                                                            adaptive_user_window=False)),
-    "variable_stiffness": lambda p: VariableStiffness(p, StiffnessParams(), D),
-    "rigid_steering": lambda p: RigidSteering(p, StiffnessParams(u_v_law="full"), D),
-    "stiffness_simple": lambda p: VariableStiffness(p, StiffnessParams(u_v_law="simple"), D),
-    "phi_d": lambda p: PositionSteering(p, None, D, position_gain=8.0),
-    "phi_1": lambda p: SingularSteering(p, None, D),
-    "phi_2": lambda p: SingularSteering(p, SingularSteeringParams(saturation=np.radians(45)), D),
+    "variable_stiffness": lambda p: VariableStiffness(p, StiffnessParams(), front_distance=D),
+    "rigid_steering": lambda p: RigidSteering(p, StiffnessParams(u_v_law="full"), front_distance=D),
+    "stiffness_simple": lambda p: VariableStiffness(p, StiffnessParams(u_v_law="simple"), front_distance=D),
+    "phi_d": lambda p: PositionSteering(p, None, front_distance=D, position_gain=8.0),
+    "phi_1": lambda p: SingularSteering(p, None, front_distance=D),
+    "phi_2": lambda p: SingularSteering(p, SingularSteeringParams(saturation=np.radians(45)), front_distance=D),
 }
 CASES = [(f, p) for f in FACTORIES for p in PATHS]
 

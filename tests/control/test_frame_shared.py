@@ -38,13 +38,14 @@ CONTROLLERS = {
     "haptic": (lambda p: HapticGuidance(p), {"frame_velocity"}),
     "braking_haptic": (lambda p: BrakingHapticGuidance(p), {"frame_velocity"}),
     "passivity": (lambda p: SimulatedPassivity(p), {"frame_velocity", "lateral_rate"}),
-    "stiffness": (lambda p: VariableStiffness(p, None, D),
+    "stiffness": (lambda p: VariableStiffness(p, None, front_distance=D),
                   {"frame_velocity", "frame_velocity_rate", "dynamic_frame_rates", "lateral_rate"}),
-    "rigid": (lambda p: RigidSteering(p, StiffnessParams(u_v_law="full"), D),
+    "rigid": (lambda p: RigidSteering(p, StiffnessParams(u_v_law="full"), front_distance=D),
               {"frame_velocity", "frame_velocity_rate", "dynamic_frame_rates", "lateral_rate"}),
-    "phi_d": (lambda p: PositionSteering(p, None, D),
+    "phi_d": (lambda p: PositionSteering(p, None, front_distance=D),
               {"frame_velocity", "frame_velocity_rate", "dynamic_frame_rates", "lateral_rate"}),
-    "phi_2": (lambda p: SingularSteering(p, SingularSteeringParams(saturation=np.radians(45)), D), {"lateral_rate"}),
+    "phi_2": (lambda p: SingularSteering(p, SingularSteeringParams(saturation=np.radians(45)), front_distance=D),
+              {"lateral_rate"}),
 }
 SHARED = ("frame_coordinates", "frame_velocity", "frame_velocity_rate", "lateral_rate", "dynamic_frame_rates")
 #: the modules that import the shared frame functions (each must use the frenet object itself)

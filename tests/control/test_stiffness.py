@@ -341,7 +341,7 @@ def _drive(ctrl, path, pose, t_end, dt=0.005, speed=lambda t: 1.0 + 0.2 * np.sin
 def test_rigid_steering_rejects_a_user_torque_and_follows_the_path():
     """§7.5 "rigid": in velocity-tracking mode the user's torque is rejected and the path is
     followed exactly (Theorem 7), from (0, -3 m, 80 deg) with the wheels straight."""
-    log = _drive(RigidSteering(CLOTHOIDS, None, D), CLOTHOIDS, (0.0, -3.0, np.radians(80)), 25.0,
+    log = _drive(RigidSteering(CLOTHOIDS, None, front_distance=D), CLOTHOIDS, (0.0, -3.0, np.radians(80)), 25.0,
                  user_torque=lambda phi, phi_d: 0.3)
     late = log["t"] > 15.0
     assert np.all(log["q"] == 1.0) and np.all(log["authority"] == 1.0)
@@ -354,11 +354,12 @@ def test_variable_stiffness_with_users_of_section_7_5():
     followed; an uncooperative user pushing a constant torque meets a non-zero stiffness,
     stays compliant and walks parallel to the reference."""
     pose = (0.0, -3.0, np.radians(80))
-    coop = _drive(VariableStiffness(LINE, None, D), LINE, pose, 30.0, user_torque=lambda phi, phi_d: -10 * (phi - phi_d))
+    coop = _drive(VariableStiffness(LINE, None, front_distance=D), LINE, pose, 30.0,
+                  user_torque=lambda phi, phi_d: -10 * (phi - phi_d))
     late = coop["t"] > 20.0
     assert np.max(coop["kappa_p"][late]) < 1e-3 and np.max(np.abs(coop["l_y"][late])) < 0.01
     assert np.all(coop["authority"][late] < 1e-3)
-    unco = _drive(VariableStiffness(LINE, None, D), LINE, pose, 30.0, user_torque=lambda phi, phi_d: 0.5)
+    unco = _drive(VariableStiffness(LINE, None, front_distance=D), LINE, pose, 30.0, user_torque=lambda phi, phi_d: 0.5)
     late = unco["t"] > 20.0
     p = StiffnessParams()
     assert np.all(unco["q"][late] == 0.0) and np.min(unco["kappa_p"][late]) > 0.3
@@ -372,7 +373,7 @@ def test_controller_mode_follows_the_jump_sets_of_7_19():
     """(7.19): re-evaluating the automaton on the logged V reproduces the controller's q at
     every step, and the walker of §7.5 starting off-path does switch in both directions."""
     p = StiffnessParams()
-    log = _drive(VariableStiffness(LINE, p, D), LINE, (0.0, -3.0, np.radians(80)), 30.0,
+    log = _drive(VariableStiffness(LINE, p, front_distance=D), LINE, (0.0, -3.0, np.radians(80)), 30.0,
                  user_torque=lambda phi, phi_d: 0.3)
     q = np.empty_like(log["q"])
     prev = np.array([UNDECIDED])
@@ -466,14 +467,14 @@ def test_singular_references_at_standstill():
     """§7.3, §7.6.1: with v = 0, phi_1 = atan(d omega°/v) is exactly +-90 deg and phi_2 is
     saturated at 45 deg, while phi_d of (7.11) does not depend on v at all."""
     obs = _still()
-    c1 = SingularSteering(LINE, SingularSteeringParams(), D)
+    c1 = SingularSteering(LINE, SingularSteeringParams(), front_distance=D)
     _, cmd1 = c1.step(c1.init(1, obs), obs, 0.007)
     assert abs(cmd1.signals["phi_ref"][0]) == 0.5 * np.pi and cmd1.omega[0] == 0.0
-    c2 = SingularSteering(LINE, SingularSteeringParams(saturation=np.radians(45)), D)
+    c2 = SingularSteering(LINE, SingularSteeringParams(saturation=np.radians(45)), front_distance=D)
     _, cmd2 = c2.step(c2.init(1, obs), obs, 0.007)
     assert abs(cmd2.signals["phi_ref"][0]) == pytest.approx(np.radians(45))
     assert cmd2.actuators["steer_rate"][0] == pytest.approx(10.0 * cmd2.signals["phi_ref"][0])
-    cd = PositionSteering(LINE, StiffnessParams(), D)
+    cd = PositionSteering(LINE, StiffnessParams(), front_distance=D)
     _, still = cd.step(cd.init(1, obs), obs, 0.007)
     _, moving = cd.step(cd.init(1, obs), _still(v=1.3), 0.007)
     assert still.signals["phi_ref"][0] == moving.signals["phi_ref"][0]
@@ -483,7 +484,7 @@ def test_singular_references_at_standstill():
 def test_variable_stiffness_at_standstill_only_aligns_the_wheels():
     """Remark 1: with v = 0, phi_d_dot = 0, u_v = -kappa_phi sin(e_phi/2), the frame does not
     move and no rotation is requested."""
-    ctrl = RigidSteering(LINE, None, D)
+    ctrl = RigidSteering(LINE, None, front_distance=D)
     obs = _still(phi=0.4)
     s0 = ctrl.init(1, obs)
     s1, cmd = ctrl.step(s0, obs, 0.007)
@@ -495,12 +496,12 @@ def test_variable_stiffness_at_standstill_only_aligns_the_wheels():
 # ---------------------------------------------------------------- finiteness, invalid input, parameters
 # (the contract common to every strategy is tests/control/test_contract.py)
 FACTORIES = {
-    "variable_stiffness": lambda p: VariableStiffness(p, StiffnessParams(), D),
-    "rigid": lambda p: RigidSteering(p, StiffnessParams(u_v_law="full"), D),
-    "simple": lambda p: VariableStiffness(p, StiffnessParams(u_v_law="simple"), D),
-    "phi_d": lambda p: PositionSteering(p, None, D, position_gain=8.0),
-    "phi_1": lambda p: SingularSteering(p, None, D),
-    "phi_2": lambda p: SingularSteering(p, SingularSteeringParams(saturation=np.radians(45)), D),
+    "variable_stiffness": lambda p: VariableStiffness(p, StiffnessParams(), front_distance=D),
+    "rigid": lambda p: RigidSteering(p, StiffnessParams(u_v_law="full"), front_distance=D),
+    "simple": lambda p: VariableStiffness(p, StiffnessParams(u_v_law="simple"), front_distance=D),
+    "phi_d": lambda p: PositionSteering(p, None, front_distance=D, position_gain=8.0),
+    "phi_1": lambda p: SingularSteering(p, None, front_distance=D),
+    "phi_2": lambda p: SingularSteering(p, SingularSteeringParams(saturation=np.radians(45)), front_distance=D),
 }
 
 
@@ -582,8 +583,8 @@ def test_parameters_are_validated():
         SingularSteeringParams(saturation=2.0)
     assert err.value.field == "saturation"
     with pytest.raises(ParameterError) as err:
-        VariableStiffness(LINE, None, 0.0)
+        VariableStiffness(LINE, None, front_distance=0.0)
     assert err.value.field == "front_distance"
     with pytest.raises(ParameterError) as err:
-        PositionSteering(LINE, None, D, position_gain=-1.0)
+        PositionSteering(LINE, None, front_distance=D, position_gain=-1.0)
     assert err.value.field == "position_gain"

@@ -14,12 +14,29 @@ module holds the guards every strategy applies (:func:`sanitize`, :func:`guarded
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 from numpy.typing import NDArray
 
 from ..contract import Command, Controller, ControllerBase, Observation
+from ..models.geometry import WalkerGeometry
 
-__all__ = ["Command", "Controller", "ControllerBase", "Observation", "guarded", "sanitize"]
+__all__ = ["Command", "Controller", "ControllerBase", "Observation", "guarded", "sanitize", "walker_geometry"]
+
+
+def walker_geometry(geometry: WalkerGeometry | None, **overrides: float | None) -> WalkerGeometry:
+    """The walker geometry a controller is built for (every controller takes
+    ``(path, params=None, geometry=None)``): ``geometry`` (default
+    :class:`~sharewalk.models.WalkerGeometry`), with the fields given in ``overrides``
+    (``front_distance=0.6``...) replaced where they are not ``None``."""
+    if geometry is None:
+        geometry = WalkerGeometry()
+    elif not isinstance(geometry, WalkerGeometry):
+        raise TypeError(f"geometry must be a WalkerGeometry, got {type(geometry).__name__} {geometry!r} (pass a "
+                        "single dimension by keyword, e.g. front_distance=0.6)")
+    changes = {k: v for k, v in overrides.items() if v is not None}
+    return dataclasses.replace(geometry, **changes) if changes else geometry
 
 FloatArray = NDArray[np.float64]
 

@@ -35,6 +35,7 @@ from .._params import ParameterError, param, validate
 from ..geometry.angles import wrap_angle
 from ..geometry.frenet import advance_abscissa, dynamic_frame_rates, frame_velocity
 from ..geometry.path import Path
+from ..models.geometry import WalkerGeometry
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
 from .base import Command, ControllerBase, Observation, sanitize
 from .hybrid import sharp_switch
@@ -249,7 +250,9 @@ class BrakingGuidance(_ChapterFiveGuidance):
 
     actuators = ("brake",)
 
-    def __init__(self, path: Path, params: BrakingParams | None = None) -> None:
+    def __init__(self, path: Path, params: BrakingParams | None = None,
+                 geometry: WalkerGeometry | None = None) -> None:
+        del geometry  # the one constructor shape; this strategy needs no walker geometry
         super().__init__(path, params or BrakingParams())
 
     @property
@@ -270,7 +273,9 @@ class ChatteringBraking(_ChapterFiveGuidance):
 
     actuators = ("brake",)
 
-    def __init__(self, path: Path, params: ChatteringParams | None = None) -> None:
+    def __init__(self, path: Path, params: ChatteringParams | None = None,
+                 geometry: WalkerGeometry | None = None) -> None:
+        del geometry  # the one constructor shape; this strategy needs no walker geometry
         super().__init__(path, params or ChatteringParams())
 
     def step(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[GuidanceState, Command]:
@@ -285,7 +290,9 @@ class HapticGuidance(_ChapterFiveGuidance):
 
     cues = ("bracelet",)
 
-    def __init__(self, path: Path, params: HapticParams | None = None) -> None:
+    def __init__(self, path: Path, params: HapticParams | None = None,
+                 geometry: WalkerGeometry | None = None) -> None:
+        del geometry  # the one constructor shape; this strategy needs no walker geometry
         super().__init__(path, params or HapticParams())
 
     @property
@@ -306,7 +313,9 @@ class BrakingHapticGuidance(_ChapterFiveGuidance):
     actuators = ("brake",)
     cues = ("bracelet",)
 
-    def __init__(self, path: Path, params: BrakingHapticParams | None = None) -> None:
+    def __init__(self, path: Path, params: BrakingHapticParams | None = None,
+                 geometry: WalkerGeometry | None = None) -> None:
+        del geometry  # the one constructor shape; this strategy needs no walker geometry
         super().__init__(path, params or BrakingHapticParams())
 
     @property

@@ -18,6 +18,7 @@ from .._params import param, validate
 from ..geometry.angles import wrap_angle
 from ..geometry.frenet import advance_abscissa, frame_coordinates, frame_velocity, lateral_rate
 from ..geometry.path import Path
+from ..models.geometry import WalkerGeometry
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
 from .base import Command, ControllerBase, Observation, guarded, sanitize
 
@@ -147,7 +148,9 @@ class AttitudeLaw(ControllerBase):
     actuators: tuple[str, ...] = ()
     imposes_omega = True
 
-    def __init__(self, path: Path, params: AttitudeLawParams | None = None) -> None:
+    def __init__(self, path: Path, params: AttitudeLawParams | None = None,
+                 geometry: WalkerGeometry | None = None) -> None:
+        del geometry  # the one constructor shape; this strategy needs no walker geometry
         self.path = path
         self.params = params or AttitudeLawParams()
         self.approach = TanhApproach(k=self.params.approach_gain)
@@ -182,7 +185,9 @@ class SoetantoLaw(ControllerBase):
     actuators: tuple[str, ...] = ()
     imposes_omega = True
 
-    def __init__(self, path: Path, params: SoetantoParams | None = None) -> None:
+    def __init__(self, path: Path, params: SoetantoParams | None = None,
+                 geometry: WalkerGeometry | None = None) -> None:
+        del geometry  # the one constructor shape; this strategy needs no walker geometry
         self.path = path
         self.params = params or SoetantoParams()
         self.approach = TanhApproach(k=self.params.approach_gain)

@@ -75,9 +75,10 @@ from numpy.typing import NDArray
 from .._params import ParameterError, param, validate
 from ..geometry.frenet import advance_abscissa
 from ..geometry.path import Path
+from ..models.geometry import WalkerGeometry
 from ..models.kinematics import unicycle_to_wheels
 from .approach import TanhApproach
-from .base import Command, ControllerBase, Observation, sanitize
+from .base import Command, ControllerBase, Observation, sanitize, walker_geometry
 from .hybrid import hysteresis
 from .laws import attitude_terms, frame_signals, initial_abscissa
 
@@ -224,14 +225,17 @@ class SimulatedPassivity(ControllerBase):
     imposes_omega = True
     step_metrics = ("passivity",)
 
-    def __init__(self, path: Path, params: PassivityParams | None = None, *, axle_length: float = 0.56,
-                 wheel_radius: float = 0.1) -> None:
-        if not (axle_length > 0.0 and wheel_radius > 0.0):
+    def __init__(self, path: Path, params: PassivityParams | None = None, geometry: WalkerGeometry | None = None,
+                 *, axle_length: float | None = None, wheel_radius: float | None = None) -> None:
+        """``geometry`` gives the axle length ``b`` (slip 2) and the wheel radius; the
+        keywords override one of them."""
+        g = walker_geometry(geometry, axle_length=axle_length, wheel_radius=wheel_radius)
+        if not (g.axle_length > 0.0 and g.wheel_radius > 0.0):
             raise ValueError("axle_length and wheel_radius must be positive")
         self.path = path
         self.params = params or PassivityParams()
-        self.axle_length = float(axle_length)
-        self.wheel_radius = float(wheel_radius)
+        self.axle_length = float(g.axle_length)
+        self.wheel_radius = float(g.wheel_radius)
         self.approach = TanhApproach(k=self.params.approach_gain)
 
     @property

@@ -13,7 +13,8 @@ joins with :func:`register`::
 
 Every strategy is built the same way: ``spec.build(path, params, geometry, variant)``,
 with the walker's :class:`~sharewalk.models.WalkerGeometry` (the axle length ``b`` of
-simulated passivity, the front distance ``d`` of the steering laws come from there).
+simulated passivity, the front distance ``d`` of the steering laws come from there); every
+controller class takes the same ``(path, params=None, geometry=None)``.
 """
 
 from __future__ import annotations
@@ -110,7 +111,7 @@ def _register_builtin() -> None:
     from .strategies import UserOnly, UserOnlyParams
 
     def simple(cls: type) -> Factory:
-        return lambda path, params, geometry, variant: cls(path, params)
+        return lambda path, params, geometry, variant: cls(path, params, geometry)
 
     laws = {"attitude": AttitudeLaw, "soetanto": SoetantoLaw}
     for spec in (
@@ -119,7 +120,7 @@ def _register_builtin() -> None:
         StrategySpec("path_following", "the robot always in control", "§2.2.4 (2.12), §6.4 (6.2)",
                      ("unicycle", "diff_drive", "front_steering"),
                      {"attitude": AttitudeLawParams, "soetanto": SoetantoParams},
-                     lambda path, params, geometry, variant: laws[variant](path, params),
+                     lambda path, params, geometry, variant: laws[variant](path, params, geometry),
                      selector="law", default_variant="attitude"),
         StrategySpec("braking", "hybrid braking guidance with hysteresis and delay compensation",
                      "(5.2)-(5.4), (5.9)", ("braked",), {"": BrakingParams}, simple(BrakingGuidance)),
@@ -131,16 +132,15 @@ def _register_builtin() -> None:
                      simple(BrakingHapticGuidance)),
         StrategySpec("simulated_passivity", "motorized rear wheels that never pull the user", "(6.1)-(6.12)",
                      ("diff_drive",), {"": PassivityParams},
-                     lambda path, params, geometry, variant: SimulatedPassivity(
-                         path, params, axle_length=geometry.axle_length, wheel_radius=geometry.wheel_radius),
+                     simple(SimulatedPassivity),
                      needs=("axle_length", "wheel_radius")),
         StrategySpec("variable_stiffness", "compliant steering near the path, rigid far from it",
                      "(7.10)-(7.20)", ("front_steering",), {"": StiffnessParams},
-                     lambda path, params, geometry, variant: VariableStiffness(path, params, geometry.front_distance),
+                     simple(VariableStiffness),
                      needs=("front_distance",)),
         StrategySpec("rigid_steering", "the steering law with velocity tracking always on", "(7.10)-(7.14)",
                      ("front_steering",), {"": StiffnessParams},
-                     lambda path, params, geometry, variant: RigidSteering(path, params, geometry.front_distance),
+                     simple(RigidSteering),
                      needs=("front_distance",)),
     ):
         register(spec)

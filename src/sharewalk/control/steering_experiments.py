@@ -23,8 +23,9 @@ from numpy.typing import NDArray
 from .._params import param, validate
 from ..geometry.frenet import advance_abscissa
 from ..geometry.path import Path
+from ..models.geometry import WalkerGeometry
 from .approach import TanhApproach
-from .base import Command, ControllerBase, Observation
+from .base import Command, ControllerBase, Observation, walker_geometry
 from .laws import FrameState, SoetantoLaw, SoetantoParams, frame_signals, frame_terms, initial_abscissa
 from .stiffness import (
     STEERING_ACTUATORS,
@@ -41,9 +42,14 @@ from .stiffness import (
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 
-__all__ = ["PositionSteering", "SingularSteering", "SingularSteeringParams"]
+__all__ = ["DEFAULT_POSITION_GAIN", "PositionSteering", "PositionSteeringParams", "SingularSteering",
+           "SingularSteeringParams"]
 
 _SOETANTO = SoetantoParams()
+
+
+#: Gain of the steering-angle loops of §7.6.1 in velocity mode [1/s] (chosen: the thesis gives none).
+DEFAULT_POSITION_GAIN = 10.0
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -61,12 +67,21 @@ class SingularSteeringParams:
     saturation: float | None = param(None, unit="rad", symbol="L", source="§7.6.1: 45 deg for phi_2",
                                      doc="saturation of the steering reference (none: phi_1, 45 deg: phi_2)",
                                      gt=0.0, le=0.5 * math.pi)
-    position_gain: float = _gain(10.0, "1/s", "", "chosen (§7.6.1 gives none)",
+    position_gain: float = _gain(DEFAULT_POSITION_GAIN, "1/s", "", "chosen (§7.6.1 gives none)",
                                  "gain of the steering angle loop in velocity mode", le=200.0)
     approach_gain: float = _approach_param()
 
     def __post_init__(self) -> None:
         validate(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class PositionSteeringParams(StiffnessParams):
+    """Case ``"phi_d"`` of §7.6.1: the chapter-7 reference ``phi_d`` (:class:`StiffnessParams`)
+    tracked by a position loop of gain ``position_gain``."""
+
+    position_gain: float = _gain(DEFAULT_POSITION_GAIN, "1/s", "", "chosen (§7.6.1 gives none)",
+                                 "gain of the steering angle loop in velocity mode", le=200.0)
 
 
 def _position_command(s_next: FloatArray, frame: dict[str, FloatArray], ok: BoolArray, phi: FloatArray,
@@ -102,12 +117,18 @@ class PositionSteering(ControllerBase):
     imposes_omega = True
     step_metrics = ("steering",)
 
-    def __init__(self, path: Path, params: StiffnessParams | None, front_distance: float,
-                 position_gain: float = 10.0) -> None:
+    def __init__(self, path: Path, params: PositionSteeringParams | StiffnessParams | None = None,
+                 geometry: WalkerGeometry | None = None, *, front_distance: float | None = None,
+                 position_gain: float | None = None) -> None:
+        """``params`` (:class:`PositionSteeringParams`, or plain :class:`StiffnessParams`
+        with the default position gain), ``geometry`` for ``d``; the keywords override."""
         self.path = path
-        self.params = params or StiffnessParams()
-        self.front_distance = _check_distance(front_distance, "front_distance")
-        self.position_gain = _check_distance(position_gain, "position_gain")
+        self.params = params or PositionSteeringParams()
+        d = front_distance if front_distance is not None else walker_geometry(geometry).front_distance
+        self.front_distance = _check_distance(d, "front_distance")
+        gain = position_gain if position_gain is not None else getattr(self.params, "position_gain",
+                                                                       DEFAULT_POSITION_GAIN)
+        self.position_gain = _check_distance(gain, "position_gain")
         self.approach = TanhApproach(k=self.params.approach_gain)
 
     def init(self, batch: int, observation: Observation | None = None) -> FrameState:
@@ -138,10 +159,12 @@ class SingularSteering(ControllerBase):
     imposes_omega = True
     step_metrics = ("steering",)
 
-    def __init__(self, path: Path, params: SingularSteeringParams | None, front_distance: float) -> None:
+    def __init__(self, path: Path, params: SingularSteeringParams | None = None,
+                 geometry: WalkerGeometry | None = None, *, front_distance: float | None = None) -> None:
         self.path = path
         self.params = params or SingularSteeringParams()
-        self.front_distance = _check_distance(front_distance, "front_distance")
+        d = front_distance if front_distance is not None else walker_geometry(geometry).front_distance
+        self.front_distance = _check_distance(d, "front_distance")
         p = self.params
         self._law = SoetantoLaw(path, SoetantoParams(kappa1=p.kappa_x, kappa2=p.kappa2, kappa3=p.kappa3,
                                                      approach_gain=p.approach_gain))

@@ -31,9 +31,10 @@ from numpy.typing import NDArray
 from .._params import ParameterError, param, validate
 from ..geometry.frenet import advance_abscissa
 from ..geometry.path import Path
+from ..models.geometry import WalkerGeometry
 from ..models.motors import TORQUE_MODE_CURRENT_LIMIT
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
-from .base import Command, ControllerBase, Observation, sanitize
+from .base import Command, ControllerBase, Observation, sanitize, walker_geometry
 from .laws import FrameTerms, frame_signals, frame_terms, initial_abscissa
 from .steering_laws import (
     ETA_COS_FLOOR,
@@ -58,14 +59,16 @@ DEG = math.pi / 180.0
 #: Steering commands of every steering controller; :class:`VariableStiffness` adds ``steer_current_limit``.
 STEERING_ACTUATORS = ("steer_mode", "steer_rate", "steer_torque")
 #: The §7.6.1 controllers, importable from here (loaded on first use: they build on this module).
-_EXPERIMENT_NAMES = ("PositionSteering", "SingularSteering", "SingularSteeringParams")
+_EXPERIMENT_NAMES = ("DEFAULT_POSITION_GAIN", "PositionSteering", "PositionSteeringParams", "SingularSteering",
+                     "SingularSteeringParams")
 
 __all__ = [
     "ETA_COS_FLOOR", "STEERING_ACTUATORS", "U_V_LAWS", "UNDECIDED", "RigidSteering", "SteeringReference",
     "SteeringState", "StiffnessParams", "VariableStiffness", "approach_terms", "cycloidal_gain", "eta_term",
     "frame_reference", "frame_velocity", "lyapunov_v", "steering_rate", "steering_reference", "steering_torque",
     "stiffness_mode",
-    "PositionSteering", "SingularSteering", "SingularSteeringParams",  # noqa: F822 (resolved by __getattr__)
+    "DEFAULT_POSITION_GAIN", "PositionSteering", "PositionSteeringParams",  # noqa: F822 (resolved by __getattr__)
+    "SingularSteering", "SingularSteeringParams",  # noqa: F822
 ]
 
 
@@ -205,10 +208,14 @@ class VariableStiffness(ControllerBase):
     #: velocity-tracking always (:class:`RigidSteering`)
     rigid = False
 
-    def __init__(self, path: Path, params: StiffnessParams | None, front_distance: float) -> None:
+    def __init__(self, path: Path, params: StiffnessParams | None = None, geometry: WalkerGeometry | None = None,
+                 *, front_distance: float | None = None) -> None:
+        """``geometry`` gives the front-wheel distance ``d`` of (7.1); ``front_distance``
+        overrides it."""
         self.path = path
         self.params = params or StiffnessParams()
-        self.front_distance = _check_distance(front_distance, "front_distance")
+        d = front_distance if front_distance is not None else walker_geometry(geometry).front_distance
+        self.front_distance = _check_distance(d, "front_distance")
         self.approach = TanhApproach(k=self.params.approach_gain)
 
     @property

@@ -14,6 +14,7 @@ import numpy as np
 from .._params import param, validate
 from ..geometry.frenet import advance_abscissa, frame_velocity
 from ..geometry.path import Path
+from ..models.geometry import WalkerGeometry
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
 from .base import Command, ControllerBase, Observation, sanitize
 from .laws import FrameState, frame_signals, frame_terms, initial_abscissa
@@ -42,7 +43,9 @@ class UserOnly(ControllerBase):
     actuators: tuple[str, ...] = ()
     imposes_omega = False
 
-    def __init__(self, path: Path, params: UserOnlyParams | None = None) -> None:
+    def __init__(self, path: Path, params: UserOnlyParams | None = None,
+                 geometry: WalkerGeometry | None = None) -> None:
+        del geometry  # the one constructor shape; this strategy needs no walker geometry
         self.path = path
         self.params = params or UserOnlyParams()
         self.approach = TanhApproach(k=self.params.approach_gain)
