@@ -65,7 +65,7 @@ def frame_coordinates(path: Path, s: FloatArray, x: FloatArray, y: FloatArray, t
     ex = x - p.x
     ey = y - p.y
     return FrameCoordinates(ex * c + ey * sn, ey * c - ex * sn, wrap_angle(theta - p.theta),
-                            p.kappa, p.dkappa)
+                            p.curvature, p.curvature_rate)
 
 
 def advance_abscissa(path: Path, s: FloatArray, s_dot: FloatArray, dt: float) -> FloatArray:

@@ -95,33 +95,63 @@ class Piece:
 
 
 class PathPoint(NamedTuple):
-    """Path quantities at arc lengths ``s``: ``x_d``, ``y_d`` [m], ``theta_d`` [rad],
-    curvature ``kappa`` = c(s) [1/m] and its derivative ``dkappa`` = dc/ds [1/m^2]."""
+    """Path quantities at arc lengths ``s``: ``x_d``, ``y_d`` [m], ``theta_d`` [rad], the
+    ``curvature`` c(s) [1/m] and its derivative ``curvature_rate`` dc/ds [1/m^2].
+
+    ``kappa`` and ``dkappa`` are their former names (``kappa`` is a gain elsewhere)."""
 
     x: FloatArray
     y: FloatArray
     theta: FloatArray
-    kappa: FloatArray
-    dkappa: FloatArray
+    curvature: FloatArray
+    curvature_rate: FloatArray
+
+    @property
+    def kappa(self) -> FloatArray:
+        """Former name of :attr:`curvature`."""
+        return self.curvature
+
+    @property
+    def dkappa(self) -> FloatArray:
+        """Former name of :attr:`curvature_rate`."""
+        return self.curvature_rate
 
 
 class Projection(NamedTuple):
     """Closest point of a path to a query point (the static Frenet frame, §2.2.2).
 
-    ``s`` [m] is the arc length of the closest point, ``l`` [m] the signed lateral
-    coordinate (positive on the left of the path direction), ``lx`` [m] the longitudinal
+    ``s`` [m] is the arc length of the closest point, ``l_y`` [m] the signed lateral
+    coordinate (positive on the left of the path direction), ``l_x`` [m] the longitudinal
     offset (zero except beyond the path ends), ``distance`` [m] the Euclidean distance,
-    and ``x_d``, ``y_d``, ``theta_d``, ``kappa`` the path quantities at ``s``.
+    and ``x_d``, ``y_d``, ``theta_d``, ``curvature`` the path quantities at ``s``: the
+    names of the frame coordinates everywhere else (``FrameTerms``, the logs).
+
+    ``l``, ``lx`` and ``kappa`` are their former names.
     """
 
     s: FloatArray
-    l: FloatArray
-    lx: FloatArray
+    l_y: FloatArray
+    l_x: FloatArray
     distance: FloatArray
     x_d: FloatArray
     y_d: FloatArray
     theta_d: FloatArray
-    kappa: FloatArray
+    curvature: FloatArray
+
+    @property
+    def l(self) -> FloatArray:  # noqa: E743
+        """Former name of :attr:`l_y`."""
+        return self.l_y
+
+    @property
+    def lx(self) -> FloatArray:
+        """Former name of :attr:`l_x`."""
+        return self.l_x
+
+    @property
+    def kappa(self) -> FloatArray:
+        """Former name of :attr:`curvature`."""
+        return self.curvature
 
 
 class Path:
@@ -335,11 +365,11 @@ class Path:
 
     def curvature(self, s: ArrayLike) -> FloatArray:
         """``c(s)`` [1/m]."""
-        return self.evaluate(s).kappa
+        return self.evaluate(s).curvature
 
     def curvature_rate(self, s: ArrayLike) -> FloatArray:
         """``dc/ds(s)`` [1/m^2]."""
-        return self.evaluate(s).dkappa
+        return self.evaluate(s).curvature_rate
 
     def polyline(self, spacing: float | None = None) -> FloatArray:
         """Points along the path (M x 2) at most ``spacing`` [m] apart (default: samples)."""
@@ -422,7 +452,7 @@ class Path:
             ey = y - p.y
             along = ex * c + ey * sn
             lat = -ex * sn + ey * c
-            denom = 1.0 - p.kappa * lat
+            denom = 1.0 - p.curvature * lat
             # Far from the curvature centre use the exact Newton step; near it (or beyond)
             # fall back to the tangent step, which cannot overshoot wildly.
             step = np.where(denom > 0.2, along / np.where(denom > 0.2, denom, 1.0), along)
@@ -442,7 +472,7 @@ class Path:
         l = -ex * sn + ey * c
         dist = np.hypot(ex, ey)
         r = lambda a: a.reshape(shape)  # noqa: E731
-        return Projection(r(s), r(l), r(lx), r(dist), r(p.x), r(p.y), r(p.theta), r(p.kappa))
+        return Projection(r(s), r(l), r(lx), r(dist), r(p.x), r(p.y), r(p.theta), r(p.curvature))
 
     def __repr__(self) -> str:
         return f"Path(length={self.length:.3f} m, pieces={len(self.pieces)})"

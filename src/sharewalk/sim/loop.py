@@ -299,9 +299,9 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
             theta_tilde = angle_diff(state.theta, proj.theta_d)
             row = {
                 "t": np.full(batch, t), "x": state.x, "y": state.y, "theta": state.theta,
-                "v": motion.v, "omega": motion.omega, "s": proj.s, "l_y": proj.l,
+                "v": motion.v, "omega": motion.omega, "s": proj.s, "l_y": proj.l_y,
                 "distance": proj.distance, "theta_tilde": theta_tilde,
-                "e_theta": angle_diff(theta_tilde, monitor.delta(proj.l)),
+                "e_theta": angle_diff(theta_tilde, monitor.delta(proj.l_y)),
                 "authority": applied.authority, "active": active.astype(float),
                 "v_user": intent.v, "omega_user": intent.omega,
             }
