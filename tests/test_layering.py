@@ -112,3 +112,16 @@ def test_errors_module_imports_only_the_standard_library():
     )
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert p.returncode == 0, p.stderr
+
+
+def test_cli_help_imports_neither_rich_nor_the_simulator():
+    """``sharewalk --help`` answers at once: the commands import what they need (issue 12's
+    0.25 s target; benchmarks/bench_import.py reports the time)."""
+    code = ("import sys, contextlib, io\n"
+            "from sharewalk.cli import main\n"
+            "with contextlib.redirect_stdout(io.StringIO()):\n"
+            "    main([])\n"
+            "heavy = ('rich', 'pydantic', 'shapely', 'scipy', 'matplotlib', 'numpy', 'sharewalk.sim')\n"
+            "print([m for m in heavy if m in sys.modules])\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert p.returncode == 0 and p.stdout.strip() == "[]", (p.stdout, p.stderr)

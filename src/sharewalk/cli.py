@@ -14,21 +14,49 @@ import time
 from collections.abc import Callable, Sequence
 from importlib import resources
 from pathlib import Path as FsPath
-from typing import Any
-
-from rich.console import Console
-from rich.markup import escape
-from rich.table import Table
+from typing import TYPE_CHECKING, Any
 
 from . import __version__
-from .metrics.core import CORE_METRIC_KEYS
-from .sim.result import Result
-from .sim.scenario import Scenario, ScenarioError, load_scenario, parse_scenario, simulate
+from .errors import InputError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from rich.table import Table
+
+    from .sim.result import Result
+    from .sim.scenario import Scenario
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT = 0, 1, 2
 
-err_console = Console(stderr=True, highlight=False)
-out_console = Console(highlight=False)
+class _LazyConsole:
+    """A rich console made at its first use: ``sharewalk --help`` imports neither rich
+    nor the simulator (the commands import what they need)."""
+
+    def __init__(self, **options: Any) -> None:
+        self._options = options
+        self._console: Any = None
+
+    def __getattr__(self, name: str) -> Any:
+        if self._console is None:
+            from rich.console import Console
+
+            self._console = Console(**self._options)
+        return getattr(self._console, name)
+
+
+err_console = _LazyConsole(stderr=True, highlight=False)
+out_console = _LazyConsole(highlight=False)
+
+
+def Table(*args: Any, **kwargs: Any) -> Any:  # noqa: N802 (rich's class, imported on use)
+    from rich.table import Table as RichTable
+
+    return RichTable(*args, **kwargs)
+
+
+def escape(text: str) -> str:
+    from rich.markup import escape as rich_escape
+
+    return rich_escape(text)
 
 
 class CommandLineError(Exception):
@@ -271,6 +299,8 @@ def _progress(enabled: bool) -> tuple[Callable[[float], None] | None, Callable[[
 
 def _run_scenario(scenario: Scenario, *, seed: int | None, batch: int | None,
                   show_progress: bool, keep_log: bool = True) -> Result:
+    from .sim.scenario import simulate
+
     update, close = _progress(show_progress)
     try:
         return simulate(scenario, seed=seed, batch=batch, progress=update, keep_log=keep_log)
@@ -279,6 +309,8 @@ def _run_scenario(scenario: Scenario, *, seed: int | None, batch: int | None,
 
 
 def _metrics_table(runs: dict[str, Result]) -> Table:
+    from .metrics.core import CORE_METRIC_KEYS
+
     table = Table(title="metrics")
     table.add_column("metric")
     for name in runs:
@@ -315,6 +347,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise CommandLineError("--batch: expected an integer >= 1")
     if args.seed is not None and args.seed < 0:
         raise CommandLineError("--seed: expected an integer >= 0")
+    from .sim.scenario import load_scenario
+
     scenario = load_scenario(args.scenario)
     out = FsPath(args.out) if args.out else FsPath("out") / FsPath(args.scenario).stem
     result = _run_scenario(scenario, seed=args.seed, batch=args.batch, show_progress=True, keep_log=not args.no_log)
@@ -339,6 +373,8 @@ def cmd_demo(args: argparse.Namespace) -> int:
         data = json.loads(json.dumps(base))
         if strategy == "none":
             data["controller"] = {"strategy": "none"}
+        from .sim.scenario import parse_scenario
+
         scenario = parse_scenario(data, source="demo.toml")
         runs[strategy] = _run_scenario(scenario, seed=args.seed, batch=None, show_progress=True)
     _finish(runs, FsPath(args.out), args.json)
@@ -355,8 +391,11 @@ def main(argv: Sequence[str] | None = None) -> int:
         commands = {"run": cmd_run, "demo": cmd_demo, "params": cmd_params, "experiment": cmd_experiment,
                     "plan": cmd_plan, "maps": cmd_maps}
         return commands[args.command](args)
-    except ScenarioError as exc:
-        err_console.print(f"error: invalid scenario\n{exc}", markup=False)
+    except InputError as exc:  # a scenario (ScenarioError) or a map file (MapError)
+        from .sim.scenario import ScenarioError
+
+        kind = "invalid scenario" if isinstance(exc, ScenarioError) else "invalid input"
+        err_console.print(f"error: {kind}\n{exc}", markup=False)
         return EXIT_INPUT
     except CommandLineError as exc:
         err_console.print(f"error: {exc}", markup=False)
