@@ -131,3 +131,16 @@ def test_params_lists_every_group_with_defaults(capsys):
     assert keys[("user.speed", "frequency_hz")]["default"] == 0.3
     assert main(["params"]) == 0
     assert "[controller]" in capsys.readouterr().out
+
+
+def test_the_progress_bar_of_a_long_run_starts(monkeypatch):
+    """A run past one second shows a progress bar on stderr; with the consoles made at
+    first use, rich's Progress must get the console itself (it broke every run over 1 s)."""
+    from sharewalk import cli
+
+    start = cli.time.monotonic()
+    update, close = cli._progress(True)
+    monkeypatch.setattr(cli, "time", type("Clock", (), {"monotonic": staticmethod(lambda: start + 2.0)}))
+    update(0.5)  # past one second: the bar starts (a TypeError here before the fix)
+    update(0.9)
+    close()

@@ -35,12 +35,17 @@ class _LazyConsole:
         self._options = options
         self._console: Any = None
 
-    def __getattr__(self, name: str) -> Any:
+    @property
+    def console(self) -> Any:
+        """The rich ``Console`` itself (for rich objects that take one, such as ``Progress``)."""
         if self._console is None:
             from rich.console import Console
 
             self._console = Console(**self._options)
-        return getattr(self._console, name)
+        return self._console
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.console, name)
 
 
 err_console = _LazyConsole(stderr=True, highlight=False)
@@ -285,7 +290,7 @@ def _progress(enabled: bool) -> tuple[Callable[[float], None] | None, Callable[[
             if time.monotonic() - start < 1.0:
                 return
             bar = Progress(TextColumn("simulating"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
-                           TimeRemainingColumn(), console=err_console, transient=True)
+                           TimeRemainingColumn(), console=err_console.console, transient=True)
             bar.start()
             state["bar"], state["task"] = bar, bar.add_task("sim", total=1.0)
         state["bar"].update(state["task"], completed=fraction)
