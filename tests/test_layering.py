@@ -33,7 +33,7 @@ def test_core_imports_without_matplotlib():
 #: outer layer's parts may also use each other). ``models`` must never import ``control``:
 #: ``Observation`` and ``Command`` live in ``sharewalk.contract`` below both.
 LAYERS = {
-    "_params": 0, "contract": 0, "noise": 0, "errors": 0, "__version__": 0,
+    "_params": 0, "contract": 0, "noise": 0, "errors": 0, "__version__": 0, "kernels": 0,
     "geometry": 1,
     "models": 2,
     "control": 3,

@@ -1,0 +1,188 @@
+"""Compiled kernels with their numpy references, and the switch between them.
+
+The hot parts of a step (path evaluation and projection, the laws and automata, the
+motor model, the step metrics) exist twice:
+
+* a **numpy reference**: the readable, vectorized definition, which is what the tests
+  and the thesis's equations are checked against;
+* a **compiled kernel**: the same arithmetic written as one loop over the walkers of a
+  batch and compiled by `numba <https://numba.pydata.org>`_ (``@njit(cache=True)``), so
+  that one walker costs a few microseconds instead of ~60 numpy calls on 1-element
+  arrays, and ten thousand walkers run without temporaries.
+
+Both are wrapped in a :class:`Kernel`, registered in :data:`KERNELS`, and tested equal
+(to 1e-12) on random inputs by ``tests/test_kernels.py``. Which one runs is chosen by
+:func:`use` or the environment variable ``SHAREWALK_KERNELS``:
+
+``auto`` (default)
+    compiled when numba can be imported, else the numpy references;
+``numba``
+    compiled (an error if numba is missing);
+``numpy``
+    the references only (no numba import at all).
+
+numba is imported, and each kernel compiled (or loaded from its on-disk cache, next to
+this package), at its **first call**, never at ``import sharewalk``: the command line
+starts quickly and a process that never simulates never loads it. A real-time loop calls
+:func:`warm_up` before its first period so that no compilation falls on a deadline.
+
+A batch of N walkers through a kernel equals N single-walker calls: every kernel is a loop
+whose iterations share nothing. Kernels with ``parallel=True`` split that loop over the
+machine's cores (``numba.prange``) for batches of at least :data:`PARALLEL_MIN_BATCH`.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Callable, Iterator
+from typing import Any
+
+#: Environment variable choosing the backend (``auto``, ``numba`` or ``numpy``).
+ENV_VAR = "SHAREWALK_KERNELS"
+BACKENDS = ("auto", "numba", "numpy")
+#: Smallest batch a ``parallel`` kernel spreads over several threads (below it the
+#: threads' start-up costs more than they save).
+PARALLEL_MIN_BATCH = 2048
+
+_choice: str | None = None  # set by use(); None: read the environment
+_numba_ok: bool | None = None
+
+
+def _requested() -> str:
+    value = _choice if _choice is not None else os.environ.get(ENV_VAR, "auto").strip().lower() or "auto"
+    if value not in BACKENDS:
+        raise ValueError(f"{ENV_VAR}={value!r}: expected one of {', '.join(BACKENDS)}")
+    return value
+
+
+def numba_available() -> bool:
+    """Whether numba can be imported (checked once, importing it)."""
+    global _numba_ok
+    if _numba_ok is None:
+        try:
+            import numba  # noqa: F401
+        except ImportError:
+            _numba_ok = False
+        else:
+            _numba_ok = True
+    return _numba_ok
+
+
+def backend() -> str:
+    """The backend the kernels use now: ``"numba"`` or ``"numpy"``."""
+    value = _requested()
+    if value == "numpy":
+        return "numpy"
+    if numba_available():
+        return "numba"
+    if value == "numba":
+        raise RuntimeError(f"{ENV_VAR}=numba but numba cannot be imported: pip install numba")
+    return "numpy"
+
+
+@contextlib.contextmanager
+def use(name: str) -> Iterator[None]:
+    """Run a block with the kernels of backend ``name`` (``auto``, ``numba``, ``numpy``)."""
+    global _choice
+    if name not in BACKENDS:
+        raise ValueError(f"unknown kernel backend {name!r}: expected one of {', '.join(BACKENDS)}")
+    before = _choice
+    _choice = name
+    _refresh()
+    try:
+        yield
+    finally:
+        _choice = before
+        _refresh()
+
+
+class Kernel:
+    """One kernel: a numpy ``reference`` and a loop ``source`` that numba compiles.
+
+    Calling the kernel runs the current backend's version. ``source`` is a plain Python
+    function over arrays and scalars (loops, ``math``, no Python objects) written for
+    ``numba.njit``; it also runs uncompiled, slowly, which the tests use to check it
+    against ``reference`` where numba is missing.
+    """
+
+    def __init__(self, name: str, reference: Callable[..., Any], source: Callable[..., Any], *,
+                 example: Callable[[], tuple[Any, ...]], parallel: bool = False) -> None:
+        self.name = name
+        self.reference = reference
+        self.source = source
+        self.example = example
+        self.parallel = parallel
+        self._compiled: Callable[..., Any] | None = None
+        self._threaded: Callable[..., Any] | None = None
+        self._impl: Callable[..., Any] | None = None
+
+    @property
+    def compiled(self) -> Callable[..., Any]:
+        """The numba-compiled ``source``, one thread (compiled, or loaded from the on-disk
+        cache, on first use)."""
+        if self._compiled is None:
+            import numba
+
+            self._compiled = numba.njit(cache=True, nogil=True)(self.source)
+        return self._compiled
+
+    @property
+    def threaded(self) -> Callable[..., Any]:
+        """The numba-compiled ``source`` with its ``prange`` loop over the machine's cores
+        (only for ``parallel`` kernels)."""
+        if self._threaded is None:
+            import numba
+
+            self._threaded = numba.njit(cache=True, nogil=True, parallel=True)(self.source)
+        return self._threaded
+
+    def __call__(self, *args: Any) -> Any:
+        impl = self._impl
+        if impl is None:
+            impl = self._impl = self.compiled if backend() == "numba" else self.reference
+        if self.parallel and impl is self._compiled and len(args[0]) >= PARALLEL_MIN_BATCH:
+            return self.threaded(*args)  # the first argument of a parallel kernel is a (B, ...) array
+        return impl(*args)
+
+    def __repr__(self) -> str:
+        return f"Kernel({self.name!r}, parallel={self.parallel})"
+
+
+#: Every kernel by name (filled by the modules that define them).
+KERNELS: dict[str, Kernel] = {}
+
+
+def kernel(name: str, reference: Callable[..., Any], *, example: Callable[[], tuple[Any, ...]],
+           parallel: bool = False) -> Callable[[Callable[..., Any]], Kernel]:
+    """Decorator: register the decorated loop function as the compiled form of
+    ``reference``; ``example()`` returns arguments of a typical call (float64 arrays),
+    used by :func:`warm_up` and the equality tests."""
+
+    def wrap(source: Callable[..., Any]) -> Kernel:
+        if name in KERNELS:
+            raise ValueError(f"kernel {name!r} registered twice")
+        k = KERNELS[name] = Kernel(name, reference, source, example=example, parallel=parallel)
+        return k
+
+    return wrap
+
+
+def _refresh() -> None:
+    for k in KERNELS.values():
+        k._impl = None
+
+
+def warm_up(names: tuple[str, ...] | None = None) -> float:
+    """Compile (or load from the cache) the kernels ``names`` (default: all registered
+    ones) now, so that none compiles during a time-critical loop; returns the seconds it
+    took. A no-op with the numpy backend."""
+    import time
+
+    t0 = time.perf_counter()
+    if backend() == "numba":
+        for name in names or tuple(KERNELS):
+            k = KERNELS[name]
+            k._impl = k.compiled
+            k.compiled(*k.example())
+    return time.perf_counter() - t0
