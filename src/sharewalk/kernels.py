@@ -107,12 +107,13 @@ class Kernel:
     """
 
     def __init__(self, name: str, reference: Callable[..., Any], source: Callable[..., Any], *,
-                 example: Callable[[], tuple[Any, ...]], parallel: bool = False) -> None:
+                 example: Callable[[], tuple[Any, ...]], parallel: bool = False, batch_arg: int = 0) -> None:
         self.name = name
         self.reference = reference
         self.source = source
         self.example = example
         self.parallel = parallel
+        self.batch_arg = batch_arg
         self._compiled: Callable[..., Any] | None = None
         self._threaded: Callable[..., Any] | None = None
         self._impl: Callable[..., Any] | None = None
@@ -124,6 +125,7 @@ class Kernel:
         if self._compiled is None:
             import numba
 
+            _compile_helpers()
             self._compiled = numba.njit(cache=True, nogil=True)(self.source)
         return self._compiled
 
@@ -134,6 +136,7 @@ class Kernel:
         if self._threaded is None:
             import numba
 
+            _compile_helpers()
             self._threaded = numba.njit(cache=True, nogil=True, parallel=True)(self.source)
         return self._threaded
 
@@ -141,28 +144,71 @@ class Kernel:
         impl = self._impl
         if impl is None:
             impl = self._impl = self.compiled if backend() == "numba" else self.reference
-        if self.parallel and impl is self._compiled and len(args[0]) >= PARALLEL_MIN_BATCH:
-            return self.threaded(*args)  # the first argument of a parallel kernel is a (B, ...) array
+        if self.parallel and impl is self._compiled and len(args[self.batch_arg]) >= PARALLEL_MIN_BATCH:
+            return self.threaded(*args)
         return impl(*args)
 
     def __repr__(self) -> str:
         return f"Kernel({self.name!r}, parallel={self.parallel})"
 
 
+def prange(*args: int) -> range:
+    """``range`` for the loop over the walkers of a kernel source: compiled, ``numba.prange``
+    (numba recognises the name), which its ``parallel`` version splits over the cores."""
+    return range(*args)
+
+
+_PLAIN_PRANGE = prange
+
+
 #: Every kernel by name (filled by the modules that define them).
 KERNELS: dict[str, Kernel] = {}
+#: Scalar helpers that kernel sources call (see :func:`jitable`).
+HELPERS: list[Callable[..., Any]] = []
+_helpers_compiled = False
+
+
+def jitable(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """Mark a scalar helper (plain Python on floats, for example one path evaluation) that
+    kernel sources call. It stays a plain function until the first kernel compiles; then
+    every ``sharewalk`` module name bound to it is rebound to its compiled form, which
+    numba calls (and inlines) from compiled code and Python can still call."""
+    HELPERS.append(fn)
+    return fn
+
+
+def _compile_helpers() -> None:
+    global _helpers_compiled
+    if _helpers_compiled:
+        return
+    import sys
+
+    import numba
+
+    originals = [*HELPERS, _PLAIN_PRANGE]
+    compiled = [numba.njit(cache=True, nogil=True)(fn) for fn in HELPERS] + [numba.prange]
+    for name, module in list(sys.modules.items()):
+        if module is None or not (name == "sharewalk" or name.startswith("sharewalk.")):
+            continue
+        for attr, value in list(vars(module).items()):
+            for plain, jitted in zip(originals, compiled, strict=True):
+                if value is plain:
+                    setattr(module, attr, jitted)
+    _helpers_compiled = True
 
 
 def kernel(name: str, reference: Callable[..., Any], *, example: Callable[[], tuple[Any, ...]],
-           parallel: bool = False) -> Callable[[Callable[..., Any]], Kernel]:
+           parallel: bool = False, batch_arg: int = 0) -> Callable[[Callable[..., Any]], Kernel]:
     """Decorator: register the decorated loop function as the compiled form of
     ``reference``; ``example()`` returns arguments of a typical call (float64 arrays),
-    used by :func:`warm_up` and the equality tests."""
+    used by :func:`warm_up` and the equality tests. A ``parallel`` kernel loops over the
+    walkers with :func:`prange`; its argument number ``batch_arg`` is a ``(B, ...)``
+    array whose length decides whether the threaded version runs."""
 
     def wrap(source: Callable[..., Any]) -> Kernel:
         if name in KERNELS:
             raise ValueError(f"kernel {name!r} registered twice")
-        k = KERNELS[name] = Kernel(name, reference, source, example=example, parallel=parallel)
+        k = KERNELS[name] = Kernel(name, reference, source, example=example, parallel=parallel, batch_arg=batch_arg)
         return k
 
     return wrap
@@ -186,3 +232,20 @@ def warm_up(names: tuple[str, ...] | None = None) -> float:
             k._impl = k.compiled
             k.compiled(*k.example())
     return time.perf_counter() - t0
+
+
+def as_batch(*arrays: Any) -> tuple[Any, ...]:
+    """The arrays as float64 1-D arrays of one common length (broadcast where needed):
+    the argument form of the kernels. Free when they already are."""
+    import numpy as np
+
+    n = -1
+    for a in arrays:
+        if type(a) is not np.ndarray or a.ndim != 1 or a.dtype != np.float64 or (n >= 0 and len(a) != n):
+            break
+        n = len(a)
+    else:
+        return arrays
+    shape = np.broadcast_shapes(*(np.shape(a) for a in arrays))
+    return tuple(np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=np.float64), shape).reshape(-1))
+                 for a in arrays)

@@ -1,12 +1,15 @@
-"""Every controller computes the dynamic-frame quantities with the one implementation of
-:mod:`sharewalk.geometry.frenet` (the pose in the frame, (2.10), ``xi_dot`` of (4.7)) and
-of :class:`~sharewalk.control.approach.TanhApproach` (``delta`` and its derivatives): one
-function each, not copies."""
+"""Every controller computes the dynamic-frame quantities with the one numpy implementation
+of :mod:`sharewalk.geometry.frenet` (the pose in the frame, (2.10), ``xi_dot`` of (4.7))
+and of :func:`~sharewalk.control.approach.tanh_terms` (``delta`` and its derivatives): one
+function each, not copies. The compiled kernel of the frame terms
+(:data:`sharewalk.control.laws.frame_terms_kernel`) is their second, scalar form, checked
+equal to them here and in ``tests/test_kernels.py``."""
 
 import numpy as np
 import pytest
 
 import sharewalk.control.approach as approach_module
+from sharewalk import kernels
 from sharewalk.control import guidance, laws, steering_experiments, steering_laws, stiffness, strategies
 from sharewalk.control.approach import TanhApproach
 from sharewalk.control.base import Observation
@@ -47,10 +50,10 @@ CONTROLLERS = {
     "phi_2": (lambda p: SingularSteering(p, SingularSteeringParams(saturation=np.radians(45)), front_distance=D),
               {"lateral_rate"}),
 }
-SHARED = ("frame_coordinates", "frame_velocity", "frame_velocity_rate", "lateral_rate", "dynamic_frame_rates")
+SHARED = ("frame_coordinates_of", "frame_velocity", "frame_velocity_rate", "lateral_rate", "dynamic_frame_rates")
 #: the modules that import the shared frame functions (each must use the frenet object itself)
 USERS = {
-    "frame_coordinates": (laws,),
+    "frame_coordinates_of": (),
     "frame_velocity": (laws, guidance, strategies, steering_laws, stiffness),
     "frame_velocity_rate": (steering_laws,),
     "lateral_rate": (laws, steering_laws),
@@ -70,6 +73,7 @@ def test_the_frame_functions_are_imported_not_copied():
         for module in modules:
             assert getattr(module, name) is getattr(frenet, name), f"{module.__name__}.{name}"
     assert steering_laws.TanhApproach is approach_module.TanhApproach
+    assert laws.frenet is frenet and laws.approach_module is approach_module
     assert not hasattr(stiffness, "_frame")  # the old local copy of frame_terms
 
 
@@ -89,19 +93,41 @@ def calls(monkeypatch):
         monkeypatch.setattr(frenet, name, wrapped)
         for module in USERS[name]:
             monkeypatch.setattr(module, name, wrapped)
-    monkeypatch.setattr(TanhApproach, "derivatives", spy("derivatives", TanhApproach.derivatives))
+    monkeypatch.setattr(approach_module, "tanh_terms", spy("tanh_terms", approach_module.tanh_terms))
     return counted
 
 
 @pytest.mark.parametrize("name", CONTROLLERS)
 def test_every_controller_steps_through_the_shared_frame_functions(name, calls):
+    """On the numpy backend (the references) every step goes through the shared functions."""
     factory, expected = CONTROLLERS[name]
     ctrl = factory(PATH)
     obs = _observation()
-    state = ctrl.init(len(obs.x), obs)
-    calls.clear()
-    ctrl.step(state, obs, 0.007)
-    assert {"frame_coordinates", "derivatives"} | expected <= set(calls), sorted(calls)
+    with kernels.use("numpy"):
+        state = ctrl.init(len(obs.x), obs)
+        calls.clear()
+        ctrl.step(state, obs, 0.007)
+    assert {"frame_coordinates_of", "tanh_terms"} | expected <= set(calls), sorted(calls)
+
+
+@pytest.mark.parametrize("backend", ["numpy", "numba"])
+@pytest.mark.parametrize("name", CONTROLLERS)
+def test_every_backend_steps_every_controller_alike(name, backend):
+    """The compiled kernels give each controller's command as the numpy references do (1e-12)."""
+    if backend == "numba":
+        pytest.importorskip("numba")
+    factory, _ = CONTROLLERS[name]
+    obs = _observation(seed=3)
+    out = {}
+    for b in ("numpy", backend):
+        ctrl = factory(PATH)
+        with kernels.use(b):
+            state = ctrl.init(len(obs.x), obs)
+            for _ in range(3):
+                state, cmd = ctrl.step(state, obs, 0.007)
+        out[b] = (cmd.authority, cmd.omega, *(cmd.signals[k] for k in sorted(cmd.signals)))
+    for got, want in zip(out[backend], out["numpy"], strict=True):
+        assert np.allclose(got, want, rtol=1e-12, atol=1e-12)
 
 
 @pytest.mark.parametrize("name", CONTROLLERS)
@@ -115,7 +141,7 @@ def test_logged_frame_signals_are_the_frame_coordinates(name):
         state, cmd = ctrl.step(state, obs, 0.007)
         f = frenet.frame_coordinates(PATH, s, obs.x, obs.y, obs.theta)
         for key in ("l_x", "l_y", "theta_tilde"):
-            assert np.array_equal(cmd.signals[key], getattr(f, key)), key
+            assert np.allclose(cmd.signals[key], getattr(f, key), rtol=0, atol=1e-12), key
         obs = obs._replace(x=obs.x + 0.01 * np.cos(obs.theta), y=obs.y + 0.01 * np.sin(obs.theta))
 
 

@@ -51,9 +51,7 @@ class TanhApproach:
         """``(delta(l), delta'(l), delta''(l))`` [rad, rad/m, rad/m^2] sharing one ``tanh``
         (the terms of (5.6) and (7.11); the one implementation of (4.10) and its
         derivatives)."""
-        t = np.tanh(self.k * np.asarray(l, dtype=float))
-        sech2 = 1.0 - t * t
-        return -0.5 * np.pi * t, -0.5 * np.pi * self.k * sech2, np.pi * self.k * self.k * sech2 * t
+        return tanh_terms(l, self.k)
 
     def delta_and_slope(self, l: FloatArray) -> tuple[FloatArray, FloatArray]:
         """``(delta(l), delta'(l))`` of :meth:`derivatives`."""
@@ -74,6 +72,15 @@ class TanhApproach:
         if not 0.0 < threshold < 0.5 * math.pi:
             raise ParameterError("threshold", f"expected a value in (0, pi/2) rad, got {threshold!r}")
         return float(abs(self.inverse(threshold)))
+
+
+def tanh_terms(l: ArrayLike, k: float) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """``(delta(l), delta'(l), delta''(l))`` of ``delta(l) = -pi/2 tanh(k l)`` (4.10): the
+    one numpy implementation (:meth:`TanhApproach.derivatives`; the compiled kernels of
+    :mod:`sharewalk.control.laws` repeat it for one walker and are tested equal)."""
+    t = np.tanh(k * np.asarray(l, dtype=float))
+    sech2 = 1.0 - t * t
+    return -0.5 * np.pi * t, -0.5 * np.pi * k * sech2, np.pi * k * k * sech2 * t
 
 
 def check_approach_angle(delta: Callable[[FloatArray], FloatArray], *, extent: float = 10.0,

@@ -8,6 +8,7 @@ Frenet frame, initialised at the closest point of the path to the first observed
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -15,14 +16,18 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._params import param, validate
+from ..geometry import frenet, sampled
 from ..geometry.angles import wrap_angle
-from ..geometry.frenet import advance_abscissa, frame_coordinates, frame_velocity, lateral_rate
-from ..geometry.path import Path
+from ..geometry.frenet import advance_abscissa, frame_velocity, lateral_rate
+from ..geometry.path import Path, PathPoint
+from ..kernels import as_batch, jitable, kernel, prange
 from ..models.geometry import WalkerGeometry
+from . import approach as approach_module
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
-from .base import Command, ControllerBase, Observation, guarded, sanitize
+from .base import MAX_COORDINATE, MAX_SPEED, Command, ControllerBase, Observation, guarded, sanitize
 
 FloatArray = NDArray[np.float64]
+_MAX_FLOAT = float(np.finfo(float).max)
 
 
 class FrameState(NamedTuple):
@@ -92,6 +97,52 @@ class FrameTerms(NamedTuple):
     d2delta: FloatArray
 
 
+def frame_terms_reference(s_samples: FloatArray, table: FloatArray, last: int, s: FloatArray, x: FloatArray,
+                          y: FloatArray, theta: FloatArray, k: float) -> tuple[FloatArray, ...]:
+    """The nine :class:`FrameTerms` arrays in numpy (the reference of the kernel
+    :data:`frame_terms_kernel`): the pose in the frame at ``s`` (2.10), ``delta(l_y) =
+    -pi/2 tanh(k l_y)`` (4.10) with its two derivatives, and ``e_theta``."""
+    f = frenet.frame_coordinates_of(PathPoint(*sampled.evaluate_reference(s_samples, table, last, s)), x, y, theta)
+    delta, ddelta, d2delta = approach_module.tanh_terms(f.l_y, k)
+    return (f.l_x, f.l_y, f.theta_tilde, f.kappa, delta, ddelta, wrap_angle(f.theta_tilde - delta), f.dkappa,
+            d2delta)
+
+
+@jitable
+def frame_point(s_samples: FloatArray, table: FloatArray, last: int, s: float, x: float, y: float, theta: float,
+                k: float) -> tuple[float, float, float, float, float, float, float, float, float]:
+    """:func:`frame_terms_reference` for one walker (the scalar form other kernels call)."""
+    xd, yd, thd, c, dc = sampled.point(s_samples, table, last, s)
+    cs = math.cos(thd)
+    sn = math.sin(thd)
+    ex = x - xd
+    ey = y - yd
+    l_y = ey * cs - ex * sn
+    theta_tilde = sampled.wrap(theta - thd)
+    t = math.tanh(k * l_y)
+    sech2 = 1.0 - t * t
+    delta = -0.5 * math.pi * t
+    return (ex * cs + ey * sn, l_y, theta_tilde, c, delta, -0.5 * math.pi * k * sech2,
+            sampled.wrap(theta_tilde - delta), dc, math.pi * k * k * sech2 * t)
+
+
+def _frame_example() -> tuple[object, ...]:
+    s, table, last, _ = sampled._evaluate_example()
+    return s, table, last, np.array([0.1, 1.0]), np.array([0.2, 1.0]), np.array([0.1, -0.3]), np.array([0.2, 3.0]), 0.5
+
+
+@kernel("control.frame_terms", frame_terms_reference, example=_frame_example)
+def frame_terms_kernel(s_samples: FloatArray, table: FloatArray, last: int, s: FloatArray, x: FloatArray,
+                       y: FloatArray, theta: FloatArray, k: float) -> tuple[FloatArray, ...]:
+    n = len(s)
+    out = np.empty((9, n))
+    for j in range(n):
+        r = frame_point(s_samples, table, last, s[j], x[j], y[j], theta[j], k)
+        for m in range(9):
+            out[m, j] = r[m]
+    return out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7], out[8]
+
+
 def frame_terms(path: Path, s: FloatArray, obs: Observation, approach: TanhApproach) -> FrameTerms:
     """``(l_x, l_y, theta~)`` of the pose in the frame at ``s`` (the coordinates (2.10)
     integrates), ``c(s)``, ``dc/ds``, ``delta(l_y)`` with its two derivatives and ``e_theta
@@ -100,10 +151,9 @@ def frame_terms(path: Path, s: FloatArray, obs: Observation, approach: TanhAppro
     ``dc/ds`` comes from :meth:`Path.evaluate_clamped` (each clothoid piece has a constant
     sharpness; at a joint it is the next piece's).
     """
-    f = frame_coordinates(path, s, obs.x, obs.y, obs.theta, in_range=True)
-    delta, ddelta, d2delta = approach.derivatives(f.l_y)
-    return FrameTerms(f.l_x, f.l_y, f.theta_tilde, f.kappa, delta, ddelta, wrap_angle(f.theta_tilde - delta),
-                      f.dkappa, d2delta)
+    s_samples, table, last, _, _ = path.arrays
+    s, x, y, theta = as_batch(s, obs.x, obs.y, obs.theta)
+    return FrameTerms(*frame_terms_kernel(s_samples, table, last, s, x, y, theta, approach.k))
 
 
 def gamma_term(curvature: FloatArray, xi_dot: FloatArray, lateral: FloatArray, ddelta: FloatArray) -> FloatArray:
@@ -160,14 +210,76 @@ class AttitudeLaw(ControllerBase):
 
     def step(self, state: FrameState, obs: Observation, dt: float) -> tuple[FrameState, Command]:
         p = self.params
-        obs, valid = sanitize(obs)
-        a = attitude_terms(self.path, state.s, obs, self.approach, p.kappa_x)
-        curvature = a.gamma - p.kappa * a.frame.e_theta
-        omega, authority, curvature = guarded(obs.v * curvature, np.ones_like(curvature), valid, curvature)
-        s_next = advance_abscissa(self.path, state.s, obs.v * a.xi_dot, dt)
+        s_samples, table, last, length, _ = self.path.arrays
+        s, x, y, theta, v = as_batch(state.s, obs.x, obs.y, obs.theta, obs.v)
+        omega, authority, curvature, s_next, l_x, l_y, theta_tilde, e_theta = attitude_step(
+            s_samples, table, last, length, s, x, y, theta, v, p.kappa, p.kappa_x, self.approach.k, dt)
         command = Command(authority=authority, omega=omega, curvature=curvature,
-                          signals=frame_signals(state.s, a.frame))
+                          signals={"s": state.s, "l_x": l_x, "l_y": l_y, "theta_tilde": theta_tilde, "e_theta": e_theta})
         return FrameState(s_next), command
+
+
+def attitude_step_reference(s_samples: FloatArray, table: FloatArray, last: int, length: float, s: FloatArray,
+                            x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatArray, kappa: float,
+                            kappa_x: float, k: float, dt: float) -> tuple[FloatArray, ...]:
+    """One step of law (6.2) in numpy (the reference of :data:`attitude_step`): the guards
+    of :func:`sanitize`, the terms (4.7), (5.6), ``omega* = v (gamma - kappa e_theta)``,
+    :func:`guarded`, and the frame abscissa advanced by ``v xi_dot dt``. Returns
+    ``(omega, authority, curvature, s_next, l_x, l_y, theta~, e_theta)``."""
+    obs, valid = sanitize(Observation(0.0, x, y, theta, v, np.zeros_like(v)))
+    f = FrameTerms(*frame_terms_reference(s_samples, table, last, s, obs.x, obs.y, obs.theta, k))
+    xi_dot = frame_velocity(f.theta_tilde, f.l_x, kappa_x)
+    lateral = lateral_rate(f.curvature, f.l_x, f.theta_tilde, 1.0, xi_dot)
+    curvature = gamma_term(f.curvature, xi_dot, lateral, f.ddelta) - kappa * f.e_theta
+    omega, authority, curvature = guarded(obs.v * curvature, np.ones_like(curvature), valid, curvature)
+    s_next = np.minimum(np.maximum(s + obs.v * xi_dot * dt, 0.0), length)
+    s_next = np.where(np.isfinite(s_next), s_next, s)  # advance_abscissa
+    return omega, authority, curvature, s_next, f.l_x, f.l_y, f.theta_tilde, f.e_theta
+
+
+@jitable
+def observation_ok(x: float, y: float, theta: float, v: float) -> bool:
+    """One walker's pose and speed pass :func:`~sharewalk.control.base.sanitize`'s limits."""
+    return (abs(x) <= MAX_COORDINATE and abs(y) <= MAX_COORDINATE and abs(v) <= MAX_SPEED
+            and abs(theta) <= _MAX_FLOAT)
+
+
+def _attitude_example() -> tuple[object, ...]:
+    s, table, last, _ = sampled._evaluate_example()
+    return (s, table, last, 2.0, np.array([0.1, 1.0]), np.array([0.2, 1.0]), np.array([0.1, -0.3]),
+            np.array([0.2, 3.0]), np.array([0.5, 1.0]), 4.0, 1.0, 0.5, 0.007)
+
+
+@kernel("control.attitude_step", attitude_step_reference, example=_attitude_example, parallel=True,
+        batch_arg=4)
+def attitude_step(s_samples: FloatArray, table: FloatArray, last: int, length: float, s: FloatArray, x: FloatArray,
+                  y: FloatArray, theta: FloatArray, v: FloatArray, kappa: float, kappa_x: float, k: float,
+                  dt: float) -> tuple[FloatArray, ...]:
+    n = len(s)
+    out = np.empty((8, n))
+    for j in prange(n):
+        ok = observation_ok(x[j], y[j], theta[j], v[j])
+        xj, yj, thj, vj = (x[j], y[j], theta[j], v[j]) if ok else (0.0, 0.0, 0.0, 0.0)
+        l_x, l_y, tt, c, _d, dd, e, _dc, _d2 = frame_point(s_samples, table, last, s[j], xj, yj, thj, k)
+        xi_dot = math.cos(tt) + kappa_x * l_x
+        lateral = -c * xi_dot * l_x + 1.0 * math.sin(tt)
+        curvature = c * xi_dot + dd * lateral - kappa * e
+        omega = vj * curvature
+        if ok and math.isfinite(omega) and math.isfinite(curvature):
+            out[0, j] = omega
+            out[1, j] = 1.0
+            out[2, j] = curvature
+        else:
+            out[0, j] = 0.0
+            out[1, j] = 0.0
+            out[2, j] = 0.0
+        s_next = min(max(s[j] + vj * xi_dot * dt, 0.0), length)
+        out[3, j] = s_next if math.isfinite(s_next) else s[j]
+        out[4, j] = l_x
+        out[5, j] = l_y
+        out[6, j] = tt
+        out[7, j] = e
+    return out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7]
 
 
 class SoetantoLaw(ControllerBase):

@@ -11,7 +11,8 @@ integrated from a designed velocity ``s_dot`` (for example (4.7) ``s_dot = v xi_
 and ``s`` at every step (which is exactly what (2.10) integrates), so only ``s`` is
 integrated.
 
-* :func:`frame_coordinates`: the pose in the frame at ``s`` (and ``c(s)``, ``dc/ds``);
+* :func:`frame_coordinates`: the pose in the frame at ``s`` (and ``c(s)``, ``dc/ds``), and
+  :func:`frame_coordinates_of` the same from the path point;
 * :func:`dynamic_frame_rates` (2.10), with its ``l_y`` row :func:`lateral_rate`;
 * :func:`frame_velocity`: ``xi_dot`` of (4.7), and :func:`frame_velocity_rate` its time
   derivative ``xi_ddot`` (7.11);
@@ -30,7 +31,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .angles import wrap_angle
-from .path import Path
+from .path import Path, PathPoint
 
 FloatArray = NDArray[np.float64]
 
@@ -59,7 +60,11 @@ def frame_coordinates(path: Path, s: FloatArray, x: FloatArray, y: FloatArray, t
     lie there (the controllers', kept there by :func:`advance_abscissa`: the control-loop
     fast path, :meth:`Path.evaluate_clamped`).
     """
-    p = path.evaluate_clamped(s) if in_range else path.evaluate(s)
+    return frame_coordinates_of(path.evaluate_clamped(s) if in_range else path.evaluate(s), x, y, theta)
+
+
+def frame_coordinates_of(p: PathPoint, x: FloatArray, y: FloatArray, theta: FloatArray) -> FrameCoordinates:
+    """:func:`frame_coordinates` from the path quantities ``p`` at the frame's abscissae."""
     c = np.cos(p.theta)
     sn = np.sin(p.theta)
     ex = x - p.x

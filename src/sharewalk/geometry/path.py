@@ -27,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from . import sampled
 from .angles import wrap_angle
 
 FloatArray = NDArray[np.float64]
@@ -347,16 +348,19 @@ class Path:
         return self.evaluate_clamped(np.minimum(np.maximum(np.asarray(s, dtype=float), 0.0), self.length))
 
     def evaluate_clamped(self, s: FloatArray) -> PathPoint:
-        """:meth:`evaluate` for abscissae already in [0, L] (the control-loop fast path)."""
-        i = np.minimum(np.searchsorted(self._s, s, side="right") - 1, self._last)
-        h = s - self._s[i]
-        row = self._table[i]
-        th0, k0, dk = row[..., 0], row[..., 1], row[..., 2]
-        dtheta = h * (k0 + row[..., 3] * h)
-        mid = th0 + h * (row[..., 4] + row[..., 5] * h)
-        chord = h - h * dtheta * dtheta * (1.0 / 24.0)  # chord of the local arc
-        return PathPoint(row[..., 6] + chord * np.cos(mid), row[..., 7] + chord * np.sin(mid),
-                         th0 + dtheta, k0 + dk * h, dk)
+        """:meth:`evaluate` for abscissae already in [0, L] (the control-loop fast path:
+        the kernel :data:`sharewalk.geometry.sampled.evaluate`)."""
+        s = np.asarray(s, dtype=float)
+        if s.ndim == 1:
+            return PathPoint(*sampled.evaluate(self._s, self._table, self._last, np.ascontiguousarray(s)))
+        out = sampled.evaluate(self._s, self._table, self._last, np.ascontiguousarray(s.reshape(-1)))
+        return PathPoint(*(a.reshape(s.shape) for a in out))
+
+    @property
+    def arrays(self) -> tuple[FloatArray, FloatArray, int, float, float]:
+        """``(s_samples, table, last, length, spacing)``: the sample arrays the kernels of
+        :mod:`sharewalk.geometry.sampled` take (read-only by convention)."""
+        return self._s, self._table, self._last, self.length, self.spacing
 
     def pose(self, s: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """``(x_d(s), y_d(s), theta_d(s))`` [m, m, rad]; ``theta_d`` is continuous in s."""
@@ -440,8 +444,12 @@ class Path:
         """
         px = np.asarray(x, dtype=float)
         py = np.asarray(y, dtype=float)
-        s = self.refine(px, py, np.asarray(s_guess, dtype=float), newton_steps)
-        return self._projection_at(px, py, s, px.shape)
+        s0 = np.asarray(s_guess, dtype=float)
+        shape = np.broadcast_shapes(px.shape, py.shape, s0.shape)
+        flat = [np.ascontiguousarray(np.broadcast_to(a, shape).reshape(-1)) for a in (px, py, s0)]
+        out = sampled.project_near(self._s, self._table, self._last, self.length, self.spacing, *flat,
+                                   int(newton_steps))
+        return Projection(*(a.reshape(shape) for a in out))
 
     def refine(self, x: FloatArray, y: FloatArray, s: FloatArray, steps: int = 2) -> FloatArray:
         """Newton refinement of closest-point arc lengths ``s`` near a first guess."""

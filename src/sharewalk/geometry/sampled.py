@@ -1,0 +1,187 @@
+"""Evaluation and local projection on a path's sample arrays: the control loop's hot path.
+
+A :class:`~sharewalk.geometry.path.Path` keeps its samples as arrays: the abscissae
+``s_samples`` (n,) and one row per sample of ``table`` (n, 8): ``theta, c, c', c'/2, c/2,
+c'/6, x, y``. Between two samples the heading and curvature are the piece's own
+polynomials and the position follows the chord of the local arc
+(:meth:`Path.evaluate_clamped`).
+
+Each operation exists as a numpy reference (``*_reference``) and as a compiled kernel
+(:mod:`sharewalk.kernels`) that loops over the queries; they agree to rounding
+(``tests/test_kernels.py``).
+
+* :data:`evaluate`: path quantities at abscissae already in ``[0, L]``;
+* :data:`project_near`: closest point near a previous one (Newton refinement from a guess,
+  :meth:`Path.project_near`), with the static-frame coordinates at it;
+* :func:`point` and :func:`wrap`: the scalar forms that other kernels call.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..kernels import jitable, kernel
+
+FloatArray = NDArray[np.float64]
+
+_TWO_PI = 2.0 * math.pi
+_BELOW_TWO_PI = float(np.nextafter(_TWO_PI, 0.0))
+#: Newton steps of the local projection, where the denominator ``1 - c l`` is below this
+#: the tangent step is taken (it cannot overshoot near the curvature centre).
+NEWTON_MIN_DENOMINATOR = 0.2
+
+
+# ------------------------------------------------------------------ scalar helpers
+@jitable
+def wrap(a: float) -> float:
+    """:func:`~sharewalk.geometry.angles.wrap_angle` of one float (the same arithmetic)."""
+    return math.pi - min(np.remainder(math.pi - a, _TWO_PI), _BELOW_TWO_PI)
+
+
+@jitable
+def locate(s_samples: FloatArray, last: int, s: float) -> int:
+    """Index of the sample interval holding ``s``: ``min(searchsorted(s_samples, s,
+    'right') - 1, last)`` (a NaN goes to the last interval, as numpy sorts it)."""
+    if s != s:  # NaN: numpy's searchsorted puts it past the end
+        return last
+    if s < s_samples[0]:  # searchsorted gives 0, so the index is -1 (the last row), as in numpy
+        return -1
+    lo, hi = 0, len(s_samples)
+    while hi - lo > 1:  # s_samples[lo] <= s < s_samples[hi]
+        mid = (lo + hi) // 2
+        if s_samples[mid] <= s:
+            lo = mid
+        else:
+            hi = mid
+    return min(lo, last)
+
+
+@jitable
+def point(s_samples: FloatArray, table: FloatArray, last: int, s: float) -> tuple[float, float, float, float, float]:
+    """``(x, y, theta, c, c')`` at one abscissa in ``[0, L]``."""
+    i = locate(s_samples, last, s)
+    h = s - s_samples[i]
+    th0 = table[i, 0]
+    k0 = table[i, 1]
+    dk = table[i, 2]
+    dtheta = h * (k0 + table[i, 3] * h)
+    mid = th0 + h * (table[i, 4] + table[i, 5] * h)
+    chord = h - h * dtheta * dtheta * (1.0 / 24.0)
+    return (table[i, 6] + chord * math.cos(mid), table[i, 7] + chord * math.sin(mid), th0 + dtheta,
+            k0 + dk * h, dk)
+
+
+# ------------------------------------------------------------------ evaluate
+def evaluate_reference(s_samples: FloatArray, table: FloatArray, last: int, s: FloatArray) -> tuple[FloatArray, ...]:
+    """``(x, y, theta, c, c')`` at abscissae ``s`` (any shape) in ``[0, L]``: numpy."""
+    i = np.minimum(np.searchsorted(s_samples, s, side="right") - 1, last)
+    h = s - s_samples[i]
+    row = table[i]
+    th0, k0, dk = row[..., 0], row[..., 1], row[..., 2]
+    dtheta = h * (k0 + row[..., 3] * h)
+    mid = th0 + h * (row[..., 4] + row[..., 5] * h)
+    chord = h - h * dtheta * dtheta * (1.0 / 24.0)  # chord of the local arc
+    return (row[..., 6] + chord * np.cos(mid), row[..., 7] + chord * np.sin(mid), th0 + dtheta, k0 + dk * h, dk)
+
+
+def _example_path() -> tuple[FloatArray, FloatArray, int]:
+    s = np.linspace(0.0, 2.0, 101)
+    k = 0.3 + 0.1 * s
+    table = np.column_stack([0.3 * s + 0.05 * s**2, k, np.full_like(s, 0.1), np.full_like(s, 0.05), 0.5 * k,
+                             np.full_like(s, 0.1 / 6.0), s, 0.1 * s**2])
+    return s, table, len(s) - 2
+
+
+def _evaluate_example() -> tuple[object, ...]:
+    s, table, last = _example_path()
+    return s, table, last, np.array([0.0, 0.5, 2.0])
+
+
+@kernel("path.evaluate", evaluate_reference, example=_evaluate_example)
+def evaluate(s_samples: FloatArray, table: FloatArray, last: int, s: FloatArray) -> tuple[FloatArray, ...]:
+    n = len(s)
+    x = np.empty(n)
+    y = np.empty(n)
+    th = np.empty(n)
+    k = np.empty(n)
+    dk = np.empty(n)
+    for j in range(n):
+        x[j], y[j], th[j], k[j], dk[j] = point(s_samples, table, last, s[j])
+    return x, y, th, k, dk
+
+
+# ------------------------------------------------------------------ local projection
+def project_near_reference(s_samples: FloatArray, table: FloatArray, last: int, length: float, spacing: float,
+                           px: FloatArray, py: FloatArray, s: FloatArray, steps: int) -> tuple[FloatArray, ...]:
+    """Newton refinement of the closest-point abscissae from ``s`` (``steps`` steps), then
+    ``(s, l_y, l_x, distance, x_d, y_d, theta_d, c)`` there: numpy (1-D inputs)."""
+    for _ in range(steps):
+        x, y, th, c, _ = evaluate_reference(s_samples, table, last, np.minimum(np.maximum(s, 0.0), length))
+        cs, sn = np.cos(th), np.sin(th)
+        ex = px - x
+        ey = py - y
+        along = ex * cs + ey * sn
+        lat = -ex * sn + ey * cs
+        denom = 1.0 - c * lat
+        ok = denom > NEWTON_MIN_DENOMINATOR
+        step = np.where(ok, along / np.where(ok, denom, 1.0), along)
+        step = np.clip(step, -spacing, spacing)
+        s = np.clip(s + step, 0.0, length)
+    x, y, th, c, _ = evaluate_reference(s_samples, table, last, np.minimum(np.maximum(s, 0.0), length))
+    cs, sn = np.cos(th), np.sin(th)
+    ex = px - x
+    ey = py - y
+    lx = np.where((s > 0.0) & (s < length), 0.0, ex * cs + ey * sn)
+    return s, -ex * sn + ey * cs, lx, np.hypot(ex, ey), x, y, th, c
+
+
+def _project_near_example() -> tuple[object, ...]:
+    s, table, last = _example_path()
+    return s, table, last, 2.0, 0.02, np.array([0.5, 1.0]), np.array([0.3, -0.2]), np.array([0.4, 1.1]), 2
+
+
+@kernel("path.project_near", project_near_reference, example=_project_near_example)
+def project_near(s_samples: FloatArray, table: FloatArray, last: int, length: float, spacing: float,
+                 px: FloatArray, py: FloatArray, s0: FloatArray, steps: int) -> tuple[FloatArray, ...]:
+    n = len(px)
+    s_out = np.empty(n)
+    l_y = np.empty(n)
+    l_x = np.empty(n)
+    dist = np.empty(n)
+    xd = np.empty(n)
+    yd = np.empty(n)
+    thd = np.empty(n)
+    cd = np.empty(n)
+    for j in range(n):
+        s = s0[j]
+        for _ in range(steps):
+            x, y, th, c, _dk = point(s_samples, table, last, min(max(s, 0.0), length))
+            cs = math.cos(th)
+            sn = math.sin(th)
+            ex = px[j] - x
+            ey = py[j] - y
+            along = ex * cs + ey * sn
+            lat = -ex * sn + ey * cs
+            denom = 1.0 - c * lat
+            step = along / denom if denom > NEWTON_MIN_DENOMINATOR else along
+            # np.clip of a NaN is NaN; min/max would drop it
+            step = step if step != step else min(max(step, -spacing), spacing)
+            s = s + step
+            s = s if s != s else min(max(s, 0.0), length)
+        x, y, th, c, _dk = point(s_samples, table, last, s if s != s else min(max(s, 0.0), length))
+        cs = math.cos(th)
+        sn = math.sin(th)
+        ex = px[j] - x
+        ey = py[j] - y
+        s_out[j] = s
+        l_y[j] = -ex * sn + ey * cs
+        l_x[j] = 0.0 if (s > 0.0 and s < length) else ex * cs + ey * sn
+        dist[j] = math.hypot(ex, ey)
+        xd[j] = x
+        yd[j] = y
+        thd[j] = th
+        cd[j] = c
+    return s_out, l_y, l_x, dist, xd, yd, thd, cd

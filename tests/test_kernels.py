@@ -1,0 +1,133 @@
+"""The compiled kernels equal their numpy references (:mod:`sharewalk.kernels`).
+
+Each kernel is checked three ways on the same inputs: the numba-compiled loop, the same
+loop run as plain Python (``source``) and the numpy ``reference``, to 1e-12. Batches of at
+least :data:`~sharewalk.kernels.PARALLEL_MIN_BATCH` also run the threaded version, which
+must equal the one-thread one exactly (a batch of N equals N single runs).
+"""
+
+import numpy as np
+import pytest
+
+import sharewalk.control  # noqa: F401  (registers the control kernels)
+import sharewalk.sim  # noqa: F401  (registers every kernel the loop uses)
+from sharewalk import kernels
+from sharewalk.control import laws
+from sharewalk.geometry import Path, sampled
+
+numba = pytest.importorskip("numba")
+
+TOL = dict(rtol=1e-12, atol=1e-12)
+
+
+def _close(got, want):
+    got = got if isinstance(got, tuple) else (got,)
+    want = want if isinstance(want, tuple) else (want,)
+    assert len(got) == len(want)
+    for g, w in zip(got, want, strict=True):
+        g, w = np.asarray(g), np.asarray(w)
+        assert g.shape == w.shape
+        assert np.allclose(g, w, equal_nan=True, **TOL), np.max(np.abs(g - w))
+
+
+@pytest.mark.parametrize("name", sorted(kernels.KERNELS))
+def test_every_kernel_equals_its_reference_on_its_example(name):
+    k = kernels.KERNELS[name]
+    want = k.reference(*k.example())
+    _close(k.compiled(*k.example()), want)
+    _close(k.source(*k.example()), want)
+
+
+def _random_path(rng):
+    n = int(rng.integers(2, 7))
+    pts = np.cumsum(rng.uniform(0.5, 3.0, (n, 2)) * [1.0, 0.0] + rng.normal(0, 1.0, (n, 2)) * [0.0, 1.0], axis=0)
+    return Path.from_waypoints(pts)
+
+
+def _path_cases(seed, batch):
+    rng = np.random.default_rng(seed)
+    path = _random_path(rng)
+    s_samples, table, last, length, spacing = path.arrays
+    s = rng.uniform(0.0, length, batch)
+    s[: min(batch, 2)] = [0.0, length][: min(batch, 2)]  # both ends exactly
+    x, y, th = path.pose(s)
+    px = x + rng.normal(0, 0.5, batch)
+    py = y + rng.normal(0, 0.5, batch)
+    return rng, path, (s_samples, table, last, length, spacing), s, px, py, th
+
+
+@pytest.mark.parametrize("batch", [1, 7, 300])
+@pytest.mark.parametrize("seed", range(6))
+def test_path_kernels_on_random_paths(seed, batch):
+    rng, path, (s_samples, table, last, length, spacing), s, px, py, _ = _path_cases(seed, batch)
+    for k, args in ((sampled.evaluate, (s_samples, table, last, s)),
+                    (sampled.project_near, (s_samples, table, last, length, spacing, px, py,
+                                            np.clip(s + rng.normal(0, 0.1, batch), 0, length), 2))):
+        want = k.reference(*args)
+        _close(k.compiled(*args), want)
+        _close(k.source(*args), want)
+
+
+@pytest.mark.parametrize("batch", [1, 7, 300, kernels.PARALLEL_MIN_BATCH + 5])
+@pytest.mark.parametrize("seed", range(4))
+def test_control_kernels_on_random_walkers(seed, batch):
+    rng, path, (s_samples, table, last, length, _), s, px, py, th = _path_cases(100 + seed, batch)
+    theta = th + rng.normal(0, 1.0, batch)
+    v = rng.uniform(-0.2, 1.5, batch)
+    frame_args = (s_samples, table, last, s, px.copy(), py.copy(), theta.copy(), float(rng.uniform(0.2, 2.0)))
+    # sensor glitches the guards of a step must catch: NaN, infinity, impossible values
+    for arr, bad in ((px, np.nan), (py, np.inf), (v, 50.0), (theta, -np.inf)):
+        if batch > 4:
+            arr[rng.integers(0, batch)] = bad
+    step_args = (s_samples, table, last, length, s, px, py, theta, v, float(rng.uniform(0.5, 8.0)),
+                 float(rng.uniform(0.2, 2.0)), float(rng.uniform(0.2, 2.0)), 0.007)
+    for k, args in ((laws.frame_terms_kernel, frame_args), (laws.attitude_step, step_args)):
+        want = k.reference(*args)
+        _close(k.compiled(*args), want)
+        if batch < 1000:
+            _close(k.source(*args), want)
+    got = laws.attitude_step.compiled(*step_args)
+    assert all(np.all(np.isfinite(a)) for a in got[:4])  # never NaN to an actuator
+    threaded = laws.attitude_step.threaded(*step_args)
+    for a, b in zip(threaded, got, strict=True):
+        assert np.array_equal(a, b)  # the threads share nothing: the same numbers
+
+
+def test_the_backend_switch():
+    assert kernels.backend() in ("numba", "numpy")
+    with kernels.use("numpy"):
+        assert kernels.backend() == "numpy"
+        with kernels.use("numba"):
+            assert kernels.backend() == "numba"
+        assert kernels.backend() == "numpy"
+    with pytest.raises(ValueError, match="unknown kernel backend"):
+        with kernels.use("fortran"):
+            pass
+
+
+def test_the_environment_variable_is_checked(monkeypatch):
+    monkeypatch.setenv(kernels.ENV_VAR, "gpu")
+    with pytest.raises(ValueError, match="SHAREWALK_KERNELS='gpu'"):
+        kernels.backend()
+    monkeypatch.setenv(kernels.ENV_VAR, "numpy")
+    assert kernels.backend() == "numpy"
+
+
+def test_kernels_are_registered_once_and_warm_up_compiles_them():
+    with pytest.raises(ValueError, match="registered twice"):
+        kernels.kernel("path.evaluate", sampled.evaluate_reference, example=sampled._evaluate_example)(
+            lambda *a: None)
+    with kernels.use("numba"):
+        seconds = kernels.warm_up(("path.evaluate", "control.attitude_step"))
+        assert sampled.evaluate._impl is sampled.evaluate.compiled
+    assert seconds >= 0.0
+
+
+def test_import_sharewalk_does_not_import_numba():
+    import subprocess
+    import sys
+
+    code = ("import sys, sharewalk, sharewalk.control, sharewalk.sim; "
+            "print('numba' in sys.modules)")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
