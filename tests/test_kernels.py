@@ -20,9 +20,13 @@ numba = pytest.importorskip("numba")
 TOL = dict(rtol=1e-12, atol=1e-12)
 
 
+def _rows(a):
+    """A kernel returns one 2-D array whose rows are the reference's tuple."""
+    return tuple(a) if isinstance(a, tuple | list) or np.ndim(a) > 1 else (a,)
+
+
 def _close(got, want):
-    got = got if isinstance(got, tuple) else (got,)
-    want = want if isinstance(want, tuple) else (want,)
+    got, want = _rows(got), _rows(want)
     assert len(got) == len(want)
     for g, w in zip(got, want, strict=True):
         g, w = np.asarray(g), np.asarray(w)

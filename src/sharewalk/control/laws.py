@@ -140,7 +140,7 @@ def frame_terms_kernel(s_samples: FloatArray, table: FloatArray, last: int, s: F
         r = frame_point(s_samples, table, last, s[j], x[j], y[j], theta[j], k)
         for m in range(9):
             out[m, j] = r[m]
-    return out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7], out[8]
+    return out
 
 
 def frame_terms(path: Path, s: FloatArray, obs: Observation, approach: TanhApproach) -> FrameTerms:
@@ -279,7 +279,7 @@ def attitude_step(s_samples: FloatArray, table: FloatArray, last: int, length: f
         out[5, j] = l_y
         out[6, j] = tt
         out[7, j] = e
-    return out[0], out[1], out[2], out[3], out[4], out[5], out[6], out[7]
+    return out
 
 
 class SoetantoLaw(ControllerBase):

@@ -27,6 +27,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ..kernels import as_batch
 from . import sampled
 from .angles import wrap_angle
 
@@ -352,7 +353,7 @@ class Path:
         the kernel :data:`sharewalk.geometry.sampled.evaluate`)."""
         s = np.asarray(s, dtype=float)
         if s.ndim == 1:
-            return PathPoint(*sampled.evaluate(self._s, self._table, self._last, np.ascontiguousarray(s)))
+            return PathPoint(*sampled.evaluate(self._s, self._table, self._last, *as_batch(s)))
         out = sampled.evaluate(self._s, self._table, self._last, np.ascontiguousarray(s.reshape(-1)))
         return PathPoint(*(a.reshape(s.shape) for a in out))
 
@@ -442,13 +443,14 @@ class Path:
         distance, so callers re-run :meth:`project` now and then to catch a jump of the
         global closest point (a bend coming closer, the curvature-centre case).
         """
-        px = np.asarray(x, dtype=float)
-        py = np.asarray(y, dtype=float)
-        s0 = np.asarray(s_guess, dtype=float)
-        shape = np.broadcast_shapes(px.shape, py.shape, s0.shape)
-        flat = [np.ascontiguousarray(np.broadcast_to(a, shape).reshape(-1)) for a in (px, py, s0)]
-        out = sampled.project_near(self._s, self._table, self._last, self.length, self.spacing, *flat,
-                                   int(newton_steps))
+        shape = np.shape(x)
+        if len(shape) == 1 and np.shape(y) == shape and np.shape(s_guess) == shape:
+            out = sampled.project_near(self._s, self._table, self._last, self.length, self.spacing,
+                                       *as_batch(x, y, s_guess), int(newton_steps))
+            return Projection(*out)
+        shape = np.broadcast_shapes(shape, np.shape(y), np.shape(s_guess))
+        out = sampled.project_near(self._s, self._table, self._last, self.length, self.spacing,
+                                   *as_batch(x, y, s_guess), int(newton_steps))
         return Projection(*(a.reshape(shape) for a in out))
 
     def refine(self, x: FloatArray, y: FloatArray, s: FloatArray, steps: int = 2) -> FloatArray:

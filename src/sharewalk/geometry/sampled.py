@@ -6,9 +6,10 @@ c'/6, x, y``. Between two samples the heading and curvature are the piece's own
 polynomials and the position follows the chord of the local arc
 (:meth:`Path.evaluate_clamped`).
 
-Each operation exists as a numpy reference (``*_reference``) and as a compiled kernel
-(:mod:`sharewalk.kernels`) that loops over the queries; they agree to rounding
-(``tests/test_kernels.py``).
+Each operation exists as a numpy reference (``*_reference``, a tuple of arrays) and as a
+compiled kernel (:mod:`sharewalk.kernels`) that loops over the queries and returns one 2-D
+array whose rows unpack as that tuple (one array crosses back to Python: returning eight
+costs eight boxings); they agree to rounding (``tests/test_kernels.py``).
 
 * :data:`evaluate`: path quantities at abscissae already in ``[0, L]``;
 * :data:`project_near`: closest point near a previous one (Newton refinement from a guess,
@@ -103,14 +104,10 @@ def _evaluate_example() -> tuple[object, ...]:
 @kernel("path.evaluate", evaluate_reference, example=_evaluate_example)
 def evaluate(s_samples: FloatArray, table: FloatArray, last: int, s: FloatArray) -> tuple[FloatArray, ...]:
     n = len(s)
-    x = np.empty(n)
-    y = np.empty(n)
-    th = np.empty(n)
-    k = np.empty(n)
-    dk = np.empty(n)
+    out = np.empty((5, n))  # one array (one boxing) whose rows unpack as the reference's tuple
     for j in range(n):
-        x[j], y[j], th[j], k[j], dk[j] = point(s_samples, table, last, s[j])
-    return x, y, th, k, dk
+        out[0, j], out[1, j], out[2, j], out[3, j], out[4, j] = point(s_samples, table, last, s[j])
+    return out
 
 
 # ------------------------------------------------------------------ local projection
@@ -147,14 +144,7 @@ def _project_near_example() -> tuple[object, ...]:
 def project_near(s_samples: FloatArray, table: FloatArray, last: int, length: float, spacing: float,
                  px: FloatArray, py: FloatArray, s0: FloatArray, steps: int) -> tuple[FloatArray, ...]:
     n = len(px)
-    s_out = np.empty(n)
-    l_y = np.empty(n)
-    l_x = np.empty(n)
-    dist = np.empty(n)
-    xd = np.empty(n)
-    yd = np.empty(n)
-    thd = np.empty(n)
-    cd = np.empty(n)
+    out = np.empty((8, n))  # rows: s, l_y, l_x, distance, x_d, y_d, theta_d, c
     for j in range(n):
         s = s0[j]
         for _ in range(steps):
@@ -176,12 +166,12 @@ def project_near(s_samples: FloatArray, table: FloatArray, last: int, length: fl
         sn = math.sin(th)
         ex = px[j] - x
         ey = py[j] - y
-        s_out[j] = s
-        l_y[j] = -ex * sn + ey * cs
-        l_x[j] = 0.0 if (s > 0.0 and s < length) else ex * cs + ey * sn
-        dist[j] = math.hypot(ex, ey)
-        xd[j] = x
-        yd[j] = y
-        thd[j] = th
-        cd[j] = c
-    return s_out, l_y, l_x, dist, xd, yd, thd, cd
+        out[0, j] = s
+        out[1, j] = -ex * sn + ey * cs
+        out[2, j] = 0.0 if (s > 0.0 and s < length) else ex * cs + ey * sn
+        out[3, j] = math.hypot(ex, ey)
+        out[4, j] = x
+        out[5, j] = y
+        out[6, j] = th
+        out[7, j] = c
+    return out
