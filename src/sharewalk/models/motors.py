@@ -81,6 +81,13 @@ the peak rate and 1 % of the peak current in violent, voltage-saturated velocity
 (the coarser sample sees less of the voltage saturation); halving ``h`` changes results
 by a fraction of a percent (tested).
 
+The step is the kernel ``motors.step`` of :mod:`sharewalk.kernels`: the vectorized numpy
+reference :func:`steering_step_reference` and the per-walker loop :func:`steering_step`
+that numba compiles (a few microseconds per walker and period instead of ~1.4 ms of numpy
+calls at a batch of one); they agree to 1e-12 (``tests/models/test_motors_kernel.py``).
+:meth:`SteeringMotors.step` computes the constants of a period once per ``dt`` and calls
+the kernel.
+
 End stops: ``|phi| <= max_steering``. When a sample would carry ``phi`` past a stop, ``phi``
 is clamped to it and ``v_phi`` is set to zero (an inelastic stop); a torque pulling away
 from the stop lets the axis leave it.
@@ -106,6 +113,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .._params import ParameterError, param, validate
+from ..kernels import kernel
 from .geometry import WalkerGeometry
 from .kinematics import ackermann_angles
 
@@ -114,6 +122,8 @@ FloatArray = NDArray[np.float64]
 _REF_BOUND = 1e6  # numerical guard on every reference (see the module docstring)
 _SIDES = np.array([1.0, -1.0])  # [right, left]: sign of w/2 in the regular form of (2.4)
 _SIDES.flags.writeable = False
+#: Walkers the compiled step advances together, drive sample by drive sample.
+_BLOCK = 32
 
 # The defaults below are those of a maxon EC 45 flat, 50 W, 24 V winding (maxon catalogue,
 # "EC 45 flat Ø43.5 mm, brushless, 50 Watt"): terminal resistance 0.942 ohm and terminal
@@ -233,12 +243,12 @@ class MotorParams:
         As ``h -> 0``, ``kp -> L omega_c`` and ``ki / h -> R_s omega_c``.
         """
         wc = 2.0 * math.pi * self.current_bandwidth
-        pole = math.exp(-wc * h)
+        one_minus_pole = -math.expm1(-wc * h)  # 1 - exp(-omega_c h), accurate for small h
         out = []
         for L in (self.L_d, self.L_q):
-            a = math.exp(-self.R_s * h / L)
-            kp = (1.0 - pole) * self.R_s / (1.0 - a)
-            out += [kp, kp * (1.0 - a)]
+            one_minus_a = -math.expm1(-self.R_s * h / L)
+            kp = one_minus_pole * self.R_s / one_minus_a
+            out += [kp, kp * one_minus_a]
         return out[0], out[1], out[2], out[3]
 
 
@@ -262,11 +272,15 @@ def ackermann_gains(phi: ArrayLike, front_distance: float, front_track: float) -
     the right wheel, written for a stacked wheel axis because the step evaluates it at every
     drive sample.
     """
-    phi = np.asarray(phi, dtype=float)[..., None]
     d = front_distance
+    return _ackermann_gains(np.asarray(phi, dtype=float)[..., None], d, d * d, (0.5 * front_track) * _SIDES)
+
+
+def _ackermann_gains(phi: FloatArray, d: float, dd: float, sides: FloatArray) -> FloatArray:
+    """:func:`ackermann_gains` of ``phi`` ``(..., 1)`` with ``dd = d * d`` and ``sides = (w/2) [1, -1]``."""
     sp = np.sin(phi)
-    den = d * d * sp * sp + (d * np.cos(phi) + (0.5 * front_track) * _SIDES * sp) ** 2
-    return (d * d) / den
+    den = dd * sp * sp + (d * np.cos(phi) + sides * sp) ** 2
+    return dd / den
 
 
 class SteeringState(NamedTuple):
@@ -300,9 +314,376 @@ class SteeringState(NamedTuple):
         return self.i_q[:, 1]
 
 
-def _reference(x: ArrayLike, batch: int) -> FloatArray:
-    x = np.broadcast_to(np.asarray(x, dtype=float), (batch,))
+def _reference(x: FloatArray) -> FloatArray:
+    """The guard on a reference: non-finite values are zero, all bounded by ``+-_REF_BOUND``."""
     return np.clip(np.where(np.isfinite(x), x, 0.0), -_REF_BOUND, _REF_BOUND)
+
+
+def _split_torque(torque_ref: FloatArray, r: FloatArray, lim: Any, k_t: float) -> FloatArray:
+    """Least-currents split of :meth:`SteeringMotors.torque_currents`, ``lim`` a float or ``(B, 1)``."""
+    g = torque_ref / k_t
+    i = r * (g / np.sum(r * r, axis=1))[:, None]
+    ic = np.clip(i, -lim, lim)
+    free = np.where(np.abs(i) < lim, r, 0.0)
+    spare = np.sum(free * free, axis=1)
+    rest = (g - np.sum(r * ic, axis=1)) / np.where(spare > 0.0, spare, 1.0)
+    return np.clip(ic + free * rest[:, None], -lim, lim)
+
+
+# ------------------------------------------------------------------ the step: numpy reference and kernel
+# Both take the state arrays, the inputs (all (B,) float64: mode, rate_ref, torque_ref, tau_user and
+# the controller's current limit, NaN where none is set) and the constants of one control period
+# (SteeringMotors._constants: floats, in this order). They return the fields of the new SteeringState.
+def steering_step_reference(phi: FloatArray, v_phi: FloatArray, i_d: FloatArray, i_q: FloatArray,
+                            int_d: FloatArray, int_q: FloatArray, speed_int: FloatArray, mode: FloatArray,
+                            rate_ref: FloatArray, torque_ref: FloatArray, tau_user: FloatArray,
+                            current_limit: FloatArray, substeps: float, h: float, kp_d: float, ki_d: float,
+                            kp_q: float, ki_q: float, a_d: float, a_q: float, m_d: float, m_q: float,
+                            inv_R: float, G: float, L_d: float, L_q: float, K_e: float, k_t: float,
+                            k_rel: float, k_w: float, dL: float, kpv: float, kiv_h: float, lim_v: float,
+                            i_max: float, T_c: float, b_v: float, v_s: float, J_eq: float, V_max: float,
+                            stop: float, d: float, w: float) -> tuple[FloatArray, ...]:
+    """One control period of :meth:`SteeringMotors.step`, vectorized over the batch (numpy)."""
+    with np.errstate(invalid="ignore"):
+        velocity = (mode > 0.5)[:, None]  # a NaN mode is torque mode
+        req = np.where(np.isfinite(current_limit) & (current_limit >= 0.0), current_limit, i_max)
+    lim = np.minimum(req, i_max)[:, None]
+    rate_ref = _reference(rate_ref)
+    tau_user = _reference(tau_user)
+    dd, sides = d * d, (0.5 * w) * _SIDES  # constants of the Ackermann gains (same numbers)
+
+    v = v_phi
+    z_d, z_q, s = int_d, int_q, speed_int
+    r = _ackermann_gains(phi[:, None], d, dd, sides)
+    J = J_eq * (r[:, 0] ** 2 + r[:, 1] ** 2)
+    # references of the two drives for this control period
+    i_t = _split_torque(_reference(torque_ref), r, lim, k_t)
+    i_t_track = np.minimum(np.maximum(i_t, -lim_v), lim_v)
+    i_qd = i_t
+    for _ in range(int(substeps)):
+        w_wheel = r * v[:, None]
+        w_e = G * w_wheel
+        # speed loops (Fig. 7.3), clamping anti-windup; software limit at the end stops
+        at_stop = np.abs(phi) >= stop
+        if at_stop.any():
+            ref = np.where(at_stop & (phi * rate_ref > 0.0), 0.0, rate_ref)
+            s = np.where(at_stop[:, None] & (s * phi[:, None] > 0.0), 0.0, s)
+        else:
+            ref = rate_ref
+        e = r * (ref - v)[:, None]
+        u = kpv * e + s
+        i_v = np.minimum(np.maximum(u, -lim_v), lim_v)
+        s_v = np.where((i_v != u) & (e * u > 0.0), s, s + kiv_h * e)
+        s_v = np.minimum(np.maximum(s_v, -lim_v), lim_v)
+        # velocity or torque tracking (Fig. 7.2); in torque mode the integrator tracks i_q,d
+        i_qd = np.where(velocity, i_v, i_t)
+        s = np.where(velocity, s_v, i_t_track)
+        # current PI loops on (7.5) with the decoupling (7.3)-(7.4), saturated at V_max
+        e_d = -i_d
+        e_q = i_qd - i_q
+        c_d = w_e * (L_q * i_q)  # cross-coupling and back-EMF terms of (7.2)
+        c_q = w_e * (L_d * i_d + K_e)
+        nu_d = kp_d * e_d + z_d - c_d
+        nu_q = kp_q * e_q + z_q + c_q
+        amp2 = nu_d * nu_d + nu_q * nu_q
+        saturated = amp2 > V_max * V_max
+        if saturated.any():
+            scale = V_max / np.sqrt(np.maximum(amp2, V_max * V_max))  # exactly 1 where not saturated
+            nu_d = nu_d * scale
+            nu_q = nu_q * scale
+            z_d = np.where(saturated, z_d, z_d + ki_d * e_d)
+            z_q = np.where(saturated, z_q, z_q + ki_q * e_q)
+        else:
+            z_d = z_d + ki_d * e_d
+            z_q = z_q + ki_q * e_q
+        # exact R-L response of (7.2) over the sample, voltage and speed held: the current
+        # relaxes towards i_inf; the torque uses its exact mean over the sample
+        q_inf = (nu_q - c_q) * inv_R
+        q_off = i_q - q_inf
+        tau_w = k_t * (q_inf + m_q * q_off)  # (7.7)
+        d_inf = (nu_d + c_d) * inv_R
+        d_off = i_d - d_inf
+        if k_rel != 0.0:
+            tau_w = tau_w + k_rel * (d_inf + m_d * d_off) * (q_inf + m_q * q_off)
+        i_d = d_inf + a_d * d_off
+        i_q = q_inf + a_q * q_off
+        # mechanics of the virtual axis by virtual work, friction linearised implicitly
+        th = np.tanh(w_wheel / v_s)
+        fric = T_c * th + b_v * w_wheel
+        damp = (r * r) * ((T_c / v_s) * (1.0 - th * th) + b_v)
+        q = r * (tau_w - fric)
+        v = v + h * (q[:, 0] + q[:, 1] + tau_user) / (J + h * (damp[:, 0] + damp[:, 1]))
+        phi_free = phi + h * v
+        phi = np.minimum(np.maximum(phi_free, -stop), stop)
+        hit = np.abs(phi_free) >= stop
+        if hit.any():
+            v = np.where(hit & (phi_free * v > 0.0), 0.0, v)
+        # Ackermann gains at the new angle; 1/2 J_v v^2 of the free axis is kept
+        r = _ackermann_gains(phi[:, None], d, dd, sides)
+        J_new = J_eq * (r[:, 0] ** 2 + r[:, 1] ** 2)
+        v = v * np.sqrt(J / J_new)
+        J = J_new
+    tau_end = k_w * (K_e * i_q + dL * i_d * i_q) * r  # wheel_torque(params, i_q, i_d) * r
+    return phi, v, i_d, i_q, z_d, z_q, s, i_qd, tau_end[:, 0] + tau_end[:, 1]
+
+
+def _step_example() -> tuple[Any, ...]:
+    batch = 3
+    sm = SteeringMotors()
+    state = sm.init(batch, np.array([-0.4, 0.1, 1.0]))
+    inputs = (np.array([1.0, 0.0, 1.0]), np.full(batch, 0.3), np.full(batch, 0.5), np.array([0.2, -0.1, 0.0]),
+              np.full(batch, np.nan))
+    return (*state[:7], *inputs, *sm._constants(0.007))
+
+
+@kernel("motors.step", steering_step_reference, example=_step_example)
+def steering_step(phi: FloatArray, v_phi: FloatArray, i_d: FloatArray, i_q: FloatArray, int_d: FloatArray,
+                  int_q: FloatArray, speed_int: FloatArray, mode: FloatArray, rate_ref: FloatArray,
+                  torque_ref: FloatArray, tau_user: FloatArray, current_limit: FloatArray, substeps: float,
+                  h: float, kp_d: float, ki_d: float, kp_q: float, ki_q: float, a_d: float, a_q: float, m_d: float,
+                  m_q: float, inv_R: float, G: float, L_d: float, L_q: float, K_e: float, k_t: float,
+                  k_rel: float, k_w: float, dL: float, kpv: float, kiv_h: float, lim_v: float, i_max: float,
+                  T_c: float, b_v: float, v_s: float, J_eq: float, V_max: float, stop: float, d: float,
+                  w: float) -> tuple[FloatArray, ...]:
+    """:func:`steering_step_reference` as loops over the walkers (wheel index 0 right, 1 left).
+
+    The walkers go through the drive samples in blocks of :data:`_BLOCK`: sample by sample,
+    each walker of the block in turn, its state kept in the output arrays between samples.
+    A walker's arithmetic is that of a batch of one; the block only lets the processor
+    overlap the (serially dependent) samples of several walkers, 20 % faster at B = 1,000.
+    """
+    batch = phi.shape[0]
+    n = int(substeps)
+    # the new state, also the state of the walkers between drive samples
+    phi_o = np.empty(batch)
+    v_o = np.empty(batch)
+    id_o = np.empty((batch, 2))
+    iq_o = np.empty((batch, 2))
+    zd_o = np.empty((batch, 2))
+    zq_o = np.empty((batch, 2))
+    s_o = np.empty((batch, 2))
+    iqd_o = np.empty((batch, 2))
+    torque_o = np.empty(batch)
+    # per walker of a block: Ackermann gains r_i, J_v, guarded references, torque-mode currents
+    r_k = np.empty((_BLOCK, 2))
+    J_k = np.empty(_BLOCK)
+    rate_k = np.empty(_BLOCK)
+    user_k = np.empty(_BLOCK)
+    vel_k = np.empty(_BLOCK, dtype=np.bool_)
+    it_k = np.empty((_BLOCK, 2))
+    tt_k = np.empty((_BLOCK, 2))
+    dd = d * d
+    hw = 0.5 * w
+    v2 = V_max * V_max
+    tc_vs = T_c / v_s
+    for lo in range(0, batch, _BLOCK):
+        hi = min(lo + _BLOCK, batch)
+        for b in range(lo, hi):
+            k = b - lo
+            # guards of the references and of the controller's current limit
+            vel_k[k] = mode[b] > 0.5  # a NaN mode is torque mode
+            lim = current_limit[b]
+            if not (math.isfinite(lim) and lim >= 0.0):
+                lim = i_max
+            lim = min(lim, i_max)
+            x = rate_ref[b]
+            rate_k[k] = min(max(x, -_REF_BOUND), _REF_BOUND) if math.isfinite(x) else 0.0
+            x = tau_user[b]
+            user_k[k] = min(max(x, -_REF_BOUND), _REF_BOUND) if math.isfinite(x) else 0.0
+            x = torque_ref[b]
+            tq = min(max(x, -_REF_BOUND), _REF_BOUND) if math.isfinite(x) else 0.0
+            # Ackermann gains (ackermann_gains) and J_v
+            p = phi[b]
+            sp = math.sin(p)
+            dc = d * math.cos(p)
+            base = dd * sp * sp
+            t0 = dc + hw * sp
+            t1 = dc + (-hw) * sp
+            r0 = dd / (base + t0 * t0)
+            r1 = dd / (base + t1 * t1)
+            r_k[k, 0] = r0
+            r_k[k, 1] = r1
+            J_k[k] = J_eq * (r0 * r0 + r1 * r1)
+            # torque mode: least-currents split, the rest to the wheel that does not saturate
+            g = tq / k_t
+            gs = g / (r0 * r0 + r1 * r1)
+            i0 = r0 * gs
+            i1 = r1 * gs
+            c0 = min(max(i0, -lim), lim)
+            c1 = min(max(i1, -lim), lim)
+            f0 = r0 if abs(i0) < lim else 0.0
+            f1 = r1 if abs(i1) < lim else 0.0
+            spare = f0 * f0 + f1 * f1
+            rest = (g - (r0 * c0 + r1 * c1)) / (spare if spare > 0.0 else 1.0)
+            it0 = min(max(c0 + f0 * rest, -lim), lim)
+            it1 = min(max(c1 + f1 * rest, -lim), lim)
+            it_k[k, 0] = it0
+            it_k[k, 1] = it1
+            tt_k[k, 0] = min(max(it0, -lim_v), lim_v)
+            tt_k[k, 1] = min(max(it1, -lim_v), lim_v)
+            phi_o[b] = p
+            v_o[b] = v_phi[b]
+            for j in range(2):
+                id_o[b, j] = i_d[b, j]
+                iq_o[b, j] = i_q[b, j]
+                zd_o[b, j] = int_d[b, j]
+                zq_o[b, j] = int_q[b, j]
+                s_o[b, j] = speed_int[b, j]
+                iqd_o[b, j] = it_k[k, j]
+        for _ in range(n):
+            for b in range(lo, hi):
+                k = b - lo
+                p = phi_o[b]
+                v = v_o[b]
+                r0 = r_k[k, 0]
+                r1 = r_k[k, 1]
+                id0 = id_o[b, 0]
+                id1 = id_o[b, 1]
+                iq0 = iq_o[b, 0]
+                iq1 = iq_o[b, 1]
+                zd0 = zd_o[b, 0]
+                zd1 = zd_o[b, 1]
+                zq0 = zq_o[b, 0]
+                zq1 = zq_o[b, 1]
+                s0 = s_o[b, 0]
+                s1 = s_o[b, 1]
+                ww0 = r0 * v  # wheel rates
+                ww1 = r1 * v
+                we0 = G * ww0  # electrical rates
+                we1 = G * ww1
+                # speed loops, clamping anti-windup; software limit at the end stops
+                ref = rate_k[k]
+                if abs(p) >= stop:
+                    if p * ref > 0.0:
+                        ref = 0.0
+                    if s0 * p > 0.0:
+                        s0 = 0.0
+                    if s1 * p > 0.0:
+                        s1 = 0.0
+                dv = ref - v
+                e0 = r0 * dv
+                e1 = r1 * dv
+                u0 = kpv * e0 + s0
+                u1 = kpv * e1 + s1
+                iv0 = min(max(u0, -lim_v), lim_v)
+                iv1 = min(max(u1, -lim_v), lim_v)
+                if vel_k[k]:
+                    sv0 = s0 if (iv0 != u0 and e0 * u0 > 0.0) else s0 + kiv_h * e0
+                    sv1 = s1 if (iv1 != u1 and e1 * u1 > 0.0) else s1 + kiv_h * e1
+                    s0 = min(max(sv0, -lim_v), lim_v)
+                    s1 = min(max(sv1, -lim_v), lim_v)
+                    iqd0 = iv0
+                    iqd1 = iv1
+                else:  # torque mode: the integrator tracks i_q,d
+                    s0 = tt_k[k, 0]
+                    s1 = tt_k[k, 1]
+                    iqd0 = it_k[k, 0]
+                    iqd1 = it_k[k, 1]
+                # current PI loops with the decoupling, saturated at V_max
+                ed0 = -id0
+                ed1 = -id1
+                eq0 = iqd0 - iq0
+                eq1 = iqd1 - iq1
+                cd0 = we0 * (L_q * iq0)
+                cd1 = we1 * (L_q * iq1)
+                cq0 = we0 * (L_d * id0 + K_e)
+                cq1 = we1 * (L_d * id1 + K_e)
+                nd0 = kp_d * ed0 + zd0 - cd0
+                nd1 = kp_d * ed1 + zd1 - cd1
+                nq0 = kp_q * eq0 + zq0 + cq0
+                nq1 = kp_q * eq1 + zq1 + cq1
+                amp2 = nd0 * nd0 + nq0 * nq0
+                if amp2 > v2:
+                    scale = V_max / math.sqrt(amp2)
+                    nd0 = nd0 * scale
+                    nq0 = nq0 * scale
+                else:
+                    zd0 = zd0 + ki_d * ed0
+                    zq0 = zq0 + ki_q * eq0
+                amp2 = nd1 * nd1 + nq1 * nq1
+                if amp2 > v2:
+                    scale = V_max / math.sqrt(amp2)
+                    nd1 = nd1 * scale
+                    nq1 = nq1 * scale
+                else:
+                    zd1 = zd1 + ki_d * ed1
+                    zq1 = zq1 + ki_q * eq1
+                # exact R-L response over the sample; the torque is its mean over the sample
+                qi0 = (nq0 - cq0) * inv_R
+                qi1 = (nq1 - cq1) * inv_R
+                qo0 = iq0 - qi0
+                qo1 = iq1 - qi1
+                tw0 = k_t * (qi0 + m_q * qo0)
+                tw1 = k_t * (qi1 + m_q * qo1)
+                di0 = (nd0 + cd0) * inv_R
+                di1 = (nd1 + cd1) * inv_R
+                do0 = id0 - di0
+                do1 = id1 - di1
+                if k_rel != 0.0:
+                    tw0 = tw0 + k_rel * (di0 + m_d * do0) * (qi0 + m_q * qo0)
+                    tw1 = tw1 + k_rel * (di1 + m_d * do1) * (qi1 + m_q * qo1)
+                # mechanics of the virtual axis, friction linearised implicitly
+                th0 = math.tanh(ww0 / v_s)
+                th1 = math.tanh(ww1 / v_s)
+                fr0 = T_c * th0 + b_v * ww0
+                fr1 = T_c * th1 + b_v * ww1
+                dm0 = (r0 * r0) * (tc_vs * (1.0 - th0 * th0) + b_v)
+                dm1 = (r1 * r1) * (tc_vs * (1.0 - th1 * th1) + b_v)
+                q0 = r0 * (tw0 - fr0)
+                q1 = r1 * (tw1 - fr1)
+                J = J_k[k]
+                v = v + h * (q0 + q1 + user_k[k]) / (J + h * (dm0 + dm1))
+                p_free = p + h * v
+                p = min(max(p_free, -stop), stop)
+                if abs(p_free) >= stop and p_free * v > 0.0:
+                    v = 0.0
+                # Ackermann gains at the new angle; 1/2 J_v v^2 of the free axis is kept
+                sp = math.sin(p)
+                dc = d * math.cos(p)
+                base = dd * sp * sp
+                t0 = dc + hw * sp
+                t1 = dc + (-hw) * sp
+                r0 = dd / (base + t0 * t0)
+                r1 = dd / (base + t1 * t1)
+                J_new = J_eq * (r0 * r0 + r1 * r1)
+                v = v * math.sqrt(J / J_new)
+                # store the walker's state
+                phi_o[b] = p
+                v_o[b] = v
+                r_k[k, 0] = r0
+                r_k[k, 1] = r1
+                J_k[k] = J_new
+                id_o[b, 0] = di0 + a_d * do0
+                id_o[b, 1] = di1 + a_d * do1
+                iq_o[b, 0] = qi0 + a_q * qo0
+                iq_o[b, 1] = qi1 + a_q * qo1
+                zd_o[b, 0] = zd0
+                zd_o[b, 1] = zd1
+                zq_o[b, 0] = zq0
+                zq_o[b, 1] = zq1
+                s_o[b, 0] = s0
+                s_o[b, 1] = s1
+                iqd_o[b, 0] = iqd0
+                iqd_o[b, 1] = iqd1
+        for b in range(lo, hi):  # the motors' torque on the virtual axis, wheel_torque(params, i_q, i_d) r
+            k = b - lo
+            torque_o[b] = (k_w * (K_e * iq_o[b, 0] + dL * id_o[b, 0] * iq_o[b, 0]) * r_k[k, 0]
+                           + k_w * (K_e * iq_o[b, 1] + dL * id_o[b, 1] * iq_o[b, 1]) * r_k[k, 1])
+    return phi_o, v_o, id_o, iq_o, zd_o, zq_o, s_o, iqd_o, torque_o
+
+
+def _batch_array(x: ArrayLike, shape: tuple[int, ...]) -> FloatArray:
+    """``x`` broadcast to a writable C-contiguous float64 array of ``shape``: ``x`` itself when
+    it is one already (the compiled kernel is specialised for that one array type)."""
+    if type(x) is np.ndarray:
+        if x.dtype == np.float64 and x.shape == shape:
+            flags = x.flags
+            if flags.c_contiguous and flags.writeable:
+                return x
+    elif isinstance(x, float | int):
+        return np.full(shape, x, dtype=np.float64)
+    with np.errstate(invalid="ignore"):
+        return np.array(np.broadcast_to(np.asarray(x, dtype=np.float64), shape))
 
 
 class SteeringMotors:
@@ -320,6 +701,7 @@ class SteeringMotors:
         self.front_distance = geometry.front_distance
         self.front_track = geometry.front_track
         self.max_steering = geometry.max_steering
+        self._cache: tuple[Any, ...] | None = None  # (params, (dt, geometry), constants)
 
     @classmethod
     def from_geometry(cls, geometry: WalkerGeometry, params: MotorParams | None = None) -> SteeringMotors:
@@ -368,13 +750,7 @@ class SteeringMotors:
                 req = np.broadcast_to(np.asarray(current_limit, dtype=float), (len(torque_ref),))
             req = np.where(np.isfinite(req) & (req >= 0.0), req, p.current_limit)
             lim = np.minimum(req, p.current_limit)[:, None]
-        g = torque_ref / p.torque_per_amp
-        i = r * (g / np.sum(r * r, axis=1))[:, None]
-        ic = np.clip(i, -lim, lim)
-        free = np.where(np.abs(i) < lim, r, 0.0)
-        spare = np.sum(free * free, axis=1)
-        rest = (g - np.sum(r * ic, axis=1)) / np.where(spare > 0.0, spare, 1.0)
-        return np.clip(ic + free * rest[:, None], -lim, lim)
+        return _split_torque(torque_ref, r, lim, p.torque_per_amp)
 
     def step(self, state: SteeringState, mode: ArrayLike, rate_ref: ArrayLike, torque_ref: ArrayLike,
              tau_user: ArrayLike, dt: float, current_limit: ArrayLike | None = None) -> SteeringState:
@@ -395,99 +771,34 @@ class SteeringMotors:
         dt = float(dt)
         if not (math.isfinite(dt) and dt > 0.0):
             raise ValueError(f"dt must be a positive finite number, got {dt!r}")
-        p = self.params
-        batch = state.phi.shape[0]
-        with np.errstate(invalid="ignore"):
-            velocity = (np.broadcast_to(np.asarray(mode, dtype=float), (batch,)) > 0.5)[:, None]
-        rate_ref = _reference(rate_ref, batch)
-        tau_user = _reference(tau_user, batch)
+        batch = len(state.phi)
+        one, two = (batch,), (batch, 2)
+        arrays = [_batch_array(x, one) for x in state[:2]] + [_batch_array(x, two) for x in state[2:7]]
+        arrays += [_batch_array(x, one) for x in (mode, rate_ref, torque_ref, tau_user,
+                                                   np.nan if current_limit is None else current_limit)]  # NaN: none
+        return SteeringState(*steering_step(*arrays, *self._constants(dt)))
 
+    def _constants(self, dt: float) -> tuple[float, ...]:
+        """The constants of one control period ``dt`` (the kernel's float arguments, from
+        ``substeps`` to ``w``), computed once per ``dt``, parameters and geometry."""
+        p = self.params
+        key = (dt, self.front_distance, self.front_track, self.max_steering)
+        cached = self._cache
+        if cached is not None and cached[0] is p and cached[1] == key:
+            return cached[2]
         n = p.substeps
         h = dt / n
         kp_d, ki_d, kp_q, ki_q = p.current_gains(h)
-        R_s = p.R_s
-        a_d, a_q = math.exp(-R_s * h / p.L_d), math.exp(-R_s * h / p.L_q)
-        m_d, m_q = (1.0 - a_d) * p.L_d / (R_s * h), (1.0 - a_q) * p.L_q / (R_s * h)  # mean of exp over h
+        R_s, L_d, L_q = p.R_s, p.L_d, p.L_q
+        a_d, a_q = math.exp(-R_s * h / L_d), math.exp(-R_s * h / L_q)
+        m_d, m_q = (1.0 - a_d) * L_d / (R_s * h), (1.0 - a_q) * L_q / (R_s * h)  # mean of exp over h
         G = p.n_g * p.n_p  # electrical rad/s per wheel rad/s
-        L_d, L_q, K_e = p.L_d, p.L_q, p.K_e
-        k_t = p.torque_per_amp
         k_rel = 1.5 * G * (L_d - L_q)
+        k_w = 1.5 * p.n_g * p.n_p  # wheel_torque = k_w (K_e i_q + (L_d - L_q) i_d i_q)
         kpv, kiv = p.speed_gains()
-        kiv_h, lim_v = kiv * h, p.velocity_current_limit
-        T_c, b_v, v_s = p.coulomb_friction, p.viscous_friction, p.friction_velocity
-        J_eq, V_max, stop = p.equivalent_inertia, p.V_max, self.max_steering
-        d, w = self.front_distance, self.front_track
-
-        phi, v = state.phi, state.v_phi
-        i_d, i_q = state.i_d, state.i_q
-        z_d, z_q, s = state.int_d, state.int_q, state.speed_int
-        r = self.gains(phi)
-        J = J_eq * (r[:, 0] ** 2 + r[:, 1] ** 2)
-        # references of the two drives for this control period
-        i_t = self.torque_currents(_reference(torque_ref, batch), r, current_limit)
-        i_t_track = np.minimum(np.maximum(i_t, -lim_v), lim_v)
-        for _ in range(n):
-            w_wheel = r * v[:, None]
-            w_e = G * w_wheel
-            # speed loops (Fig. 7.3), clamping anti-windup; software limit at the end stops
-            at_stop = np.abs(phi) >= stop
-            if at_stop.any():
-                ref = np.where(at_stop & (phi * rate_ref > 0.0), 0.0, rate_ref)
-                s = np.where(at_stop[:, None] & (s * phi[:, None] > 0.0), 0.0, s)
-            else:
-                ref = rate_ref
-            e = r * (ref - v)[:, None]
-            u = kpv * e + s
-            i_v = np.minimum(np.maximum(u, -lim_v), lim_v)
-            s_v = np.where((i_v != u) & (e * u > 0.0), s, s + kiv_h * e)
-            s_v = np.minimum(np.maximum(s_v, -lim_v), lim_v)
-            # velocity or torque tracking (Fig. 7.2); in torque mode the integrator tracks i_q,d
-            i_qd = np.where(velocity, i_v, i_t)
-            s = np.where(velocity, s_v, i_t_track)
-            # current PI loops on (7.5) with the decoupling (7.3)-(7.4), saturated at V_max
-            e_d = -i_d
-            e_q = i_qd - i_q
-            c_d = w_e * (L_q * i_q)  # cross-coupling and back-EMF terms of (7.2)
-            c_q = w_e * (L_d * i_d + K_e)
-            nu_d = kp_d * e_d + z_d - c_d
-            nu_q = kp_q * e_q + z_q + c_q
-            amp2 = nu_d * nu_d + nu_q * nu_q
-            saturated = amp2 > V_max * V_max
-            if saturated.any():
-                scale = V_max / np.sqrt(np.maximum(amp2, V_max * V_max))
-                nu_d = nu_d * scale
-                nu_q = nu_q * scale
-                z_d = np.where(saturated, z_d, z_d + ki_d * e_d)
-                z_q = np.where(saturated, z_q, z_q + ki_q * e_q)
-            else:
-                z_d = z_d + ki_d * e_d
-                z_q = z_q + ki_q * e_q
-            # exact R-L response of (7.2) over the sample, voltage and speed held: the current
-            # relaxes towards i_inf; the torque uses its exact mean over the sample
-            q_inf = (nu_q - c_q) * (1.0 / R_s)
-            q_off = i_q - q_inf
-            tau_w = k_t * (q_inf + m_q * q_off)  # (7.7)
-            d_inf = (nu_d + c_d) * (1.0 / R_s)
-            d_off = i_d - d_inf
-            if k_rel != 0.0:
-                tau_w = tau_w + k_rel * (d_inf + m_d * d_off) * (q_inf + m_q * q_off)
-            i_d = d_inf + a_d * d_off
-            i_q = q_inf + a_q * q_off
-            # mechanics of the virtual axis by virtual work, friction linearised implicitly
-            th = np.tanh(w_wheel / v_s)
-            fric = T_c * th + b_v * w_wheel
-            damp = (r * r) * ((T_c / v_s) * (1.0 - th * th) + b_v)
-            q = r * (tau_w - fric)
-            v = v + h * (q[:, 0] + q[:, 1] + tau_user) / (J + h * (damp[:, 0] + damp[:, 1]))
-            phi_free = phi + h * v
-            phi = np.minimum(np.maximum(phi_free, -stop), stop)
-            hit = np.abs(phi_free) >= stop
-            if hit.any():
-                v = np.where(hit & (phi_free * v > 0.0), 0.0, v)
-            # Ackermann gains at the new angle; 1/2 J_v v^2 of the free axis is kept
-            r = ackermann_gains(phi, d, w)
-            J_new = J_eq * (r[:, 0] ** 2 + r[:, 1] ** 2)
-            v = v * np.sqrt(J / J_new)
-            J = J_new
-        tau_end = wheel_torque(p, i_q, i_d) * r
-        return SteeringState(phi, v, i_d, i_q, z_d, z_q, s, i_qd, tau_end[:, 0] + tau_end[:, 1])
+        consts = (float(n), h, kp_d, ki_d, kp_q, ki_q, a_d, a_q, m_d, m_q, 1.0 / R_s, float(G), L_d, L_q, p.K_e,
+                  p.torque_per_amp, k_rel, k_w, L_d - L_q, kpv, kiv * h, p.velocity_current_limit,
+                  p.current_limit, p.coulomb_friction, p.viscous_friction, p.friction_velocity,
+                  p.equivalent_inertia, p.V_max, self.max_steering, self.front_distance, self.front_track)
+        self._cache = (p, key, tuple(float(c) for c in consts))
+        return self._cache[2]
