@@ -135,3 +135,21 @@ def test_import_sharewalk_does_not_import_numba():
             "print('numba' in sys.modules)")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
+
+
+@pytest.mark.parametrize("seed", range(5))
+def test_locate_is_numpys_searchsorted(seed):
+    """The walking search of ``locate`` finds numpy's index on paths of many uneven pieces,
+    at random abscissae and exactly at the samples."""
+    rng = np.random.default_rng(seed)
+    pieces = [(float(rng.choice([rng.uniform(0.001, 0.03), rng.uniform(0.5, 4.0)])), float(rng.normal(0, 0.3)), 0.0)
+              for _ in range(int(rng.integers(1, 40)))]
+    path = Path.from_pieces(0.0, 0.0, 0.0, pieces)
+    s_samples, table, last, length, _ = path.arrays
+    s = np.concatenate([rng.uniform(0, length, 500), s_samples, [0.0, length, -1.0, np.nan]])
+    want = np.minimum(np.searchsorted(s_samples, s, side="right") - 1, last)
+    got = [sampled.locate.py_func(s_samples, last, v) if hasattr(sampled.locate, "py_func")
+           else sampled.locate(s_samples, last, v) for v in s]
+    assert np.array_equal(got, want)
+    _close(sampled.evaluate.compiled(s_samples, table, last, s[:-2]),
+           sampled.evaluate_reference(s_samples, table, last, s[:-2]))

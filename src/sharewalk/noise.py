@@ -73,13 +73,13 @@ class _Blocks:
 
     def __init__(self, gens: list[np.random.Generator], block: int, draw) -> None:  # noqa: ANN001
         self._gens, self._block, self._draw = gens, int(block), draw
-        self._buf = np.empty((len(gens), 0))
+        self._buf = np.empty((0, len(gens)))  # (block, B): each step's draws are one contiguous row
         self._pos = 0
 
     def next(self) -> NDArray[np.float64]:
-        if self._pos >= self._buf.shape[1]:
-            self._buf = np.stack([self._draw(g, self._block) for g in self._gens])
+        if self._pos >= self._buf.shape[0]:
+            self._buf = np.stack([self._draw(g, self._block) for g in self._gens], axis=1)
             self._pos = 0
-        out = self._buf[:, self._pos]
+        out = self._buf[self._pos]
         self._pos += 1
         return out

@@ -131,12 +131,12 @@ def _frame_example() -> tuple[object, ...]:
     return s, table, last, np.array([0.1, 1.0]), np.array([0.2, 1.0]), np.array([0.1, -0.3]), np.array([0.2, 3.0]), 0.5
 
 
-@kernel("control.frame_terms", frame_terms_reference, example=_frame_example)
+@kernel("control.frame_terms", frame_terms_reference, example=_frame_example, parallel=True, batch_arg=3)
 def frame_terms_kernel(s_samples: FloatArray, table: FloatArray, last: int, s: FloatArray, x: FloatArray,
                        y: FloatArray, theta: FloatArray, k: float) -> tuple[FloatArray, ...]:
     n = len(s)
     out = np.empty((9, n))
-    for j in range(n):
+    for j in prange(n):
         r = frame_point(s_samples, table, last, s[j], x[j], y[j], theta[j], k)
         for m in range(9):
             out[m, j] = r[m]

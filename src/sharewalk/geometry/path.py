@@ -411,7 +411,8 @@ class Path:
         if not (np.all(np.isfinite(px)) and np.all(np.isfinite(py))):
             raise ValueError("projection of a non-finite point")
         k = min(candidates, len(self._s))
-        _, idx = self._tree().query(np.column_stack([px, py]), k=k)
+        # the k-d tree's query is the search's cost: spread it over the cores for big batches
+        _, idx = self._tree().query(np.column_stack([px, py]), k=k, workers=-1 if len(px) >= 2048 else 1)
         idx = np.asarray(idx).reshape(len(px), k)
         seg = np.concatenate([idx - 1, idx], axis=1)
         np.clip(seg, 0, self._last, out=seg)

@@ -24,7 +24,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
-from ..kernels import jitable, kernel
+from ..kernels import jitable, kernel, prange
 
 FloatArray = NDArray[np.float64]
 
@@ -45,12 +45,26 @@ def wrap(a: float) -> float:
 @jitable
 def locate(s_samples: FloatArray, last: int, s: float) -> int:
     """Index of the sample interval holding ``s``: ``min(searchsorted(s_samples, s,
-    'right') - 1, last)`` (a NaN goes to the last interval, as numpy sorts it)."""
+    'right') - 1, last)`` (a NaN goes to the last interval, as numpy sorts it).
+
+    The search starts where ``s`` would be on evenly spaced samples and walks a few
+    samples from there (exact for a path of one piece, a sample or two off at piece
+    joints), falling back to bisection: the same index, without ten bisection steps."""
+    n = len(s_samples)
     if s != s:  # NaN: numpy's searchsorted puts it past the end
         return last
     if s < s_samples[0]:  # searchsorted gives 0, so the index is -1 (the last row), as in numpy
         return -1
-    lo, hi = 0, len(s_samples)
+    i = int(s * ((n - 1) / s_samples[n - 1])) if s < s_samples[n - 1] else n - 1
+    i = min(max(i, 0), n - 1)
+    for _ in range(_WALK):
+        if s_samples[i] > s:
+            i -= 1
+        elif i + 1 < n and s_samples[i + 1] <= s:
+            i += 1
+        else:
+            return min(i, last)
+    lo, hi = 0, n
     while hi - lo > 1:  # s_samples[lo] <= s < s_samples[hi]
         mid = (lo + hi) // 2
         if s_samples[mid] <= s:
@@ -58,6 +72,10 @@ def locate(s_samples: FloatArray, last: int, s: float) -> int:
         else:
             hi = mid
     return min(lo, last)
+
+
+#: Samples :func:`locate` walks from its first guess before it bisects.
+_WALK = 8
 
 
 @jitable
@@ -101,11 +119,11 @@ def _evaluate_example() -> tuple[object, ...]:
     return s, table, last, np.array([0.0, 0.5, 2.0])
 
 
-@kernel("path.evaluate", evaluate_reference, example=_evaluate_example)
+@kernel("path.evaluate", evaluate_reference, example=_evaluate_example, parallel=True, batch_arg=3)
 def evaluate(s_samples: FloatArray, table: FloatArray, last: int, s: FloatArray) -> tuple[FloatArray, ...]:
     n = len(s)
     out = np.empty((5, n))  # one array (one boxing) whose rows unpack as the reference's tuple
-    for j in range(n):
+    for j in prange(n):
         out[0, j], out[1, j], out[2, j], out[3, j], out[4, j] = point(s_samples, table, last, s[j])
     return out
 
@@ -140,12 +158,13 @@ def _project_near_example() -> tuple[object, ...]:
     return s, table, last, 2.0, 0.02, np.array([0.5, 1.0]), np.array([0.3, -0.2]), np.array([0.4, 1.1]), 2
 
 
-@kernel("path.project_near", project_near_reference, example=_project_near_example)
+@kernel("path.project_near", project_near_reference, example=_project_near_example, parallel=True,
+        batch_arg=5)
 def project_near(s_samples: FloatArray, table: FloatArray, last: int, length: float, spacing: float,
                  px: FloatArray, py: FloatArray, s0: FloatArray, steps: int) -> tuple[FloatArray, ...]:
     n = len(px)
     out = np.empty((8, n))  # rows: s, l_y, l_x, distance, x_d, y_d, theta_d, c
-    for j in range(n):
+    for j in prange(n):
         s = s0[j]
         for _ in range(steps):
             x, y, th, c, _dk = point(s_samples, table, last, min(max(s, 0.0), length))

@@ -14,11 +14,14 @@ At every step ``k`` (time ``t = k dt``):
 
 Everything is batch-first: ``pose`` is ``(B, 3)`` and every logged array is ``(T, B)``.
 
-Every ``log_every`` steps the loop builds one row of the log (``(B,)`` arrays by column)
-and hands it to its writers (:mod:`sharewalk.sim.writers`): by default a
+The metrics never need the log: at every step the loop adds the step to the running
+statistics of the core metrics (:class:`~sharewalk.metrics.core.LogStatistics`, ``O(B)``
+memory) and of the strategy's step metrics. Every ``log_every`` steps
+(:meth:`SimSettings.log_interval`: unset, every step unless a batch run's log would be
+large) it also builds one row of the log (``(B,)`` arrays by column) and hands it to its
+writers (:mod:`sharewalk.sim.writers`): by default a
 :class:`~sharewalk.sim.writers.MemoryWriter`, whose ``(T, B)`` arrays are
-``Result.log``; with ``keep_log=False`` only the streaming statistics the metrics need
-(:class:`~sharewalk.metrics.core.LogStatistics`); and any writers passed in.
+``Result.log`` (none with ``keep_log=False``), and any writers passed in.
 """
 
 from __future__ import annotations
@@ -37,7 +40,9 @@ from .._params import ParameterError, param, validate
 from ..contract import Command, Controller
 from ..control.approach import DEFAULT_APPROACH_GAIN, TanhApproach
 from ..devices import device_metric_names, simulated_devices
+from ..geometry import sampled
 from ..geometry.angles import angle_diff
+from ..kernels import as_batch, jitable, kernel, prange
 from ..geometry.path import Path
 from ..metrics.core import DeviceCounter, LogStatistics, step_metric_classes
 from ..models.walkers import Walker
@@ -52,6 +57,10 @@ FloatArray = NDArray[np.float64]
 #: Most steps one run may take (about 3.9 h at the 7 ms loop); longer runs are an input
 #: error, not a hang.
 MAX_STEPS = 2_000_000
+#: Walker-rows of per-step log a run keeps when ``log_every`` is unset (about 120 MB of
+#: the 15 core columns in float64): a single walker logs every step for 3 h at 7 ms, a
+#: batch of 10,000 over 30 s one step in 43 (0.3 s).
+AUTO_LOG_ROWS = 1_000_000
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -65,8 +74,11 @@ class SimSettings:
                             doc=f"maximum simulated time (at most {MAX_STEPS:,} steps of dt_s)", gt=0.0, le=86_400.0)
     actuation_delay: float = param(0.0, unit="s", symbol="Delta tau", source="§5.3 (100 ms in §5.3.2)",
                                    doc="pure delay between a command and its actuation", ge=0.0, le=5.0)
-    log_every: int = param(1, unit="", symbol="", source="chosen",
-                           doc="log one step in this many (metrics use the logged steps)", ge=1, le=MAX_STEPS)
+    log_every: int | None = param(
+        None, unit="", symbol="", source="chosen",
+        doc=f"log one step in this many for the per-step log and figures (metrics count every step); "
+            f"unset: 1, or the fewest steps that keep the log of a batch run within {AUTO_LOG_ROWS:,} walker-rows",
+        ge=1, le=MAX_STEPS)
     goal_tolerance: float = param(1.0, unit="m", symbol="", source="chosen",
                                   doc="distance to the path end that counts as arrival", gt=0.0, le=100.0)
     stop_at_path_end: bool = param(True, unit="", doc="stop a walker when it passes the normal line at the "
@@ -93,9 +105,17 @@ class SimSettings:
             raise ParameterError("actuation_delay", f"{self.actuation_delay:g} s is shorter than half a step "
                                  f"(dt = {self.dt:g} s) and would be rounded to no delay")
 
-    def log_bytes(self, batch: int, columns: int = 24) -> int:
+    def log_bytes(self, batch: int, columns: int = 24, itemsize: int = 8) -> int:
         """Memory [bytes] of a full log of ``columns`` float columns for ``batch`` walkers."""
-        return (self.steps // self.log_every + 1) * batch * columns * 8
+        return (self.steps // self.log_interval(batch) + 1) * batch * columns * itemsize
+
+    def log_interval(self, batch: int) -> int:
+        """Steps between logged rows for ``batch`` walkers: ``log_every``, or when it is
+        unset 1 unless the log would pass :data:`AUTO_LOG_ROWS` walker-rows, then the
+        fewest steps that keep it within (a batch run does not log every step)."""
+        if self.log_every is not None:
+            return self.log_every
+        return max(1, math.ceil(batch * (self.steps + 1) / AUTO_LOG_ROWS))
 
     @property
     def steps(self) -> int:
@@ -160,11 +180,11 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         receive every logged row, whatever ``keep_log``; e.g.
         :class:`~sharewalk.sim.writers.NpzWriter` streams the log to disk.
     keep_log : bool
-        Keep the whole log in memory as ``result.log`` (default). With ``False`` the loop
-        keeps only the running statistics the metrics need
-        (:class:`~sharewalk.metrics.core.LogStatistics`, ``O(B)`` memory whatever the
-        duration): the metrics are the same (to about 1e-15 relative) and ``result.log``
-        is empty (``{}``; ``result.has_log`` is false).
+        Keep the log in memory as ``result.log`` (default), one row every
+        :meth:`SimSettings.log_interval` steps. With ``False`` no log is kept
+        (``result.log`` is ``{}``; ``result.has_log`` is false): memory is ``O(B)``
+        whatever the duration. The metrics are the same either way: they accumulate at
+        every step.
 
     Raises
     ------
@@ -225,9 +245,11 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
     min_clearance = np.full(batch, np.inf)
     v_meas = zeros.copy()
     omega_meas = zeros.copy()
-    log: MemoryWriter | LogStatistics = MemoryWriter() if keep_log else LogStatistics()
-    sinks = (log, *writers)
-    every = settings.log_every
+    # the metrics' statistics accumulate at every step, whatever the log's rate
+    stats = LogStatistics(batch)
+    log = MemoryWriter() if keep_log else None
+    sinks = (*((log,) if log is not None else ()), *writers)
+    every = settings.log_interval(batch)
     for w in sinks:
         w.begin(batch, settings.steps // every + 1, every)
     report_every = max(1, settings.steps // 100)
@@ -244,6 +266,7 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
             if jump.any():
                 proj = type(proj)(*(np.where(jump, g, p) for g, p in zip(glob, proj, strict=True)))
         s_static = proj.s
+        theta_tilde, e_theta = monitor_errors(*as_batch(state.theta, proj.theta_d, proj.l_y), monitor.k)
         clearance = world.clearance(walker.geometry, state) if world is not None else None
         if settings.stop_at_path_end:
             # past the normal line at the path end, the trial is over; it counts as completed
@@ -294,15 +317,15 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
         new_state, motion = walker.step(state, intent, applied, dt)
         for acc in accumulators:
             acc.update(active, command, applied, motion, intent, proj.s)
+        active_f = active.astype(float)
+        stats.update(active_f, proj.distance, e_theta, applied.authority)
 
-        if k % every == 0:
-            theta_tilde = angle_diff(state.theta, proj.theta_d)
+        if sinks and k % every == 0:
             row = {
                 "t": np.full(batch, t), "x": state.x, "y": state.y, "theta": state.theta,
                 "v": motion.v, "omega": motion.omega, "s": proj.s, "l_y": proj.l_y,
-                "distance": proj.distance, "theta_tilde": theta_tilde,
-                "e_theta": angle_diff(theta_tilde, monitor.delta(proj.l_y)),
-                "authority": applied.authority, "active": active.astype(float),
+                "distance": proj.distance, "theta_tilde": theta_tilde, "e_theta": e_theta,
+                "authority": applied.authority, "active": active_f,
                 "v_user": intent.v, "omega_user": intent.omega,
             }
             if clearance is not None:
@@ -338,14 +361,13 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
 
     for w in sinks:
         w.end()
-    arrays = log.arrays() if isinstance(log, MemoryWriter) else {}
-    logged = arrays if isinstance(log, MemoryWriter) else log  # the metrics' source: the log or its statistics
+    arrays = log.arrays() if log is not None else {}
     meta = dict(info or {})
     meta.setdefault("thresholds", dict(controller.plot_thresholds))
     meta.setdefault("plots", tuple(walker.plots))
     meta["devices"] = devices
     meta["effective_delay_s"] = settings.delay_steps * dt
-    metrics, per_walker = compute_metrics(logged, path_length=path.length, dt=dt * settings.log_every,
+    metrics, per_walker = compute_metrics(stats, path_length=path.length, dt=dt,
                                           completed=completed, collided=collided,
                                           min_clearance=min_clearance if world is not None else None,
                                           devices=counters, steps=steps_run, step_dt=dt,
@@ -359,6 +381,32 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
 
 
 ArrayLike2D = Sequence[Sequence[float]] | NDArray[np.float64]
+
+
+def monitor_errors_reference(theta: FloatArray, theta_d: FloatArray, l_y: FloatArray, k: float) -> tuple[FloatArray, ...]:
+    """The logged static-frame errors: ``theta~ = theta - theta_d`` and ``e_theta = theta~ -
+    delta(l_y)`` with ``delta = -pi/2 tanh(k l_y)`` (4.10), both wrapped (§2.2.5)."""
+    theta_tilde = angle_diff(theta, theta_d)
+    return theta_tilde, angle_diff(theta_tilde, TanhApproach(k=k).delta(l_y))
+
+
+@jitable
+def _monitor_point(theta: float, theta_d: float, l_y: float, k: float) -> tuple[float, float]:
+    theta_tilde = sampled.wrap(theta - theta_d)
+    return theta_tilde, sampled.wrap(theta_tilde - (-0.5 * math.pi * math.tanh(k * l_y)))
+
+
+def _monitor_example() -> tuple[object, ...]:
+    return np.array([0.1, 3.0]), np.array([-3.0, 0.2]), np.array([0.3, -2.0]), 0.5
+
+
+@kernel("sim.monitor_errors", monitor_errors_reference, example=_monitor_example, parallel=True)
+def monitor_errors(theta: FloatArray, theta_d: FloatArray, l_y: FloatArray, k: float) -> FloatArray:
+    n = len(theta)
+    out = np.empty((2, n))
+    for j in prange(n):
+        out[0, j], out[1, j] = _monitor_point(theta[j], theta_d[j], l_y[j], k)
+    return out
 
 # ---------------------------------------------------------------- memory
 #: Share of the machine's available memory (``MemAvailable``) a run may plan to use.
