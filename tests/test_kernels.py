@@ -123,7 +123,7 @@ def test_kernels_are_registered_once_and_warm_up_compiles_them():
             lambda *a: None)
     with kernels.use("numba"):
         seconds = kernels.warm_up(("path.evaluate", "control.attitude_step"))
-        assert sampled.evaluate._impl is sampled.evaluate.compiled
+        assert sampled.evaluate._impl is not None and sampled.evaluate._impl is not sampled.evaluate.reference
     assert seconds >= 0.0
 
 

@@ -143,10 +143,23 @@ class Kernel:
     def __call__(self, *args: Any) -> Any:
         impl = self._impl
         if impl is None:
-            impl = self._impl = self.compiled if backend() == "numba" else self.reference
-        if self.parallel and impl is self._compiled and len(args[self.batch_arg]) >= PARALLEL_MIN_BATCH:
-            return self.threaded(*args)
+            impl = self._impl = self._resolve()
         return impl(*args)
+
+    def _resolve(self) -> Callable[..., Any]:
+        """The function calls run now: the reference, the compiled loop, or for a
+        ``parallel`` kernel a choice between its one-thread and threaded forms by batch."""
+        if backend() != "numba":
+            return self.reference
+        serial = self.compiled
+        if not self.parallel:
+            return serial
+        i = self.batch_arg
+
+        def by_batch(*args: Any) -> Any:
+            return (self.threaded if len(args[i]) >= PARALLEL_MIN_BATCH else serial)(*args)
+
+        return by_batch
 
     def __repr__(self) -> str:
         return f"Kernel({self.name!r}, parallel={self.parallel})"
@@ -229,7 +242,7 @@ def warm_up(names: tuple[str, ...] | None = None) -> float:
     if backend() == "numba":
         for name in names or tuple(KERNELS):
             k = KERNELS[name]
-            k._impl = k.compiled
+            k._impl = k._resolve()
             k.compiled(*k.example())
     return time.perf_counter() - t0
 

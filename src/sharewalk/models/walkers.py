@@ -50,7 +50,11 @@ class UserIntent(NamedTuple):
     torque: FloatArray | None = None
 
     def masked(self, active: NDArray[np.bool_]) -> UserIntent:
-        """The intent with every quantity zero where ``active`` is false (a stopped walker)."""
+        """The intent with every quantity zero where ``active`` is false (a stopped walker);
+        itself when every walker is active and every quantity already a ``(B,)`` float array."""
+        if active.all() and all(a is None or (type(a) is np.ndarray and a.dtype == np.float64
+                                              and a.shape == active.shape) for a in self):
+            return self
         return UserIntent(*(None if a is None else np.where(active, a, 0.0) for a in self))
 
 

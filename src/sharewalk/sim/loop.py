@@ -255,6 +255,9 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
     report_every = max(1, settings.steps // 100)
 
     s_static = path.project(state.x, state.y).s
+    stop_at_end = settings.stop_at_path_end
+    end_s = path.length - 1e-9
+    active_f = active.astype(float)  # the "active" column, rebuilt when a walker stops
     for k in range(settings.steps):
         t = k * dt
         # the static frame, tracked continuously; a global search now and then lets it jump
@@ -268,18 +271,22 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
         s_static = proj.s
         theta_tilde, e_theta = monitor_errors(*as_batch(state.theta, proj.theta_d, proj.l_y), monitor.k)
         clearance = world.clearance(walker.geometry, state) if world is not None else None
-        if settings.stop_at_path_end:
+        if stop_at_end:
             # past the normal line at the path end, the trial is over; it counts as completed
             # when the walker is within goal_tolerance of the end
-            finished = active & (proj.s >= path.length - 1e-9)
-            completed |= finished & (proj.distance <= settings.goal_tolerance)
-            active &= ~finished
+            finished = proj.s >= end_s
+            if finished.any():
+                finished &= active
+                completed |= finished & (proj.distance <= settings.goal_tolerance)
+                active &= ~finished
+                active_f = active.astype(float)
         if clearance is not None:
             min_clearance = np.where(active, np.minimum(min_clearance, clearance), min_clearance)
             hit = active & (clearance <= 0.0)
             collided |= hit
-            if settings.stop_on_collision:
+            if settings.stop_on_collision and hit.any():
                 active &= ~hit
+                active_f = active.astype(float)
         if not active.any():
             break
 
@@ -317,7 +324,6 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
         new_state, motion = walker.step(state, intent, applied, dt)
         for acc in accumulators:
             acc.update(active, command, applied, motion, intent, proj.s)
-        active_f = active.astype(float)
         stats.update(active_f, proj.distance, e_theta, applied.authority)
 
         if sinks and k % every == 0:
