@@ -42,8 +42,8 @@ from ..control.approach import DEFAULT_APPROACH_GAIN, TanhApproach
 from ..devices import device_metric_names, simulated_devices
 from ..geometry import sampled
 from ..geometry.angles import angle_diff
-from ..kernels import as_batch, jitable, kernel, prange
 from ..geometry.path import Path
+from ..kernels import as_batch, jitable, kernel, prange
 from ..metrics.core import DeviceCounter, LogStatistics, step_metric_classes
 from ..models.walkers import Walker
 from .faults import FaultInjector, FaultParams
