@@ -14,6 +14,13 @@ def pytest_addoption(parser):
 
 
 def pytest_configure(config):
+    # One backend for the whole session, whatever the order of the tests: the compiled
+    # kernels (backend auto selects them once a run starts; select them now). The numpy
+    # references run where a test asks for them (kernels.use("numpy"), tests/test_backends.py)
+    # and for the whole suite with SHAREWALK_KERNELS=numpy.
+    from sharewalk import kernels
+
+    kernels.activate()
     config.addinivalue_line("markers", "slow: long tests, left out by -m 'not slow'")
     config.addinivalue_line("markers", "fuzz: the reliability campaign (tests/fuzz); sized by --fuzz-examples")
 

@@ -16,6 +16,13 @@ from sharewalk.control import laws
 from sharewalk.geometry import Path, sampled
 
 numba = pytest.importorskip("numba")
+EXAMPLES_DIR = __import__("pathlib").Path(__file__).resolve().parents[1] / "scenarios"
+
+
+@pytest.fixture(autouse=True)
+def _compiled():
+    """These tests compare the compiled kernels: select them (backend auto)."""
+    kernels.activate()
 
 TOL = dict(rtol=1e-12, atol=1e-12)
 
@@ -107,6 +114,33 @@ def test_the_backend_switch():
     with pytest.raises(ValueError, match="unknown kernel backend"):
         with kernels.use("fortran"):
             pass
+
+
+def test_auto_compiles_only_once_asked(monkeypatch):
+    """auto: the references until a run (or warm_up) activates the compiled kernels."""
+    monkeypatch.delenv(kernels.ENV_VAR, raising=False)
+    monkeypatch.setattr(kernels, "_activated", False)
+    kernels._refresh()
+    assert kernels.backend() == "numpy"
+    assert kernels.activate() == "numba"
+    assert kernels.backend() == "numba"
+    kernels._refresh()
+
+
+def test_a_plan_does_not_import_numba_a_run_does():
+    import subprocess
+    import sys
+
+    code = ("import sys; from sharewalk.geometry import Path; p = Path.from_waypoints([[0, 0], [4, 1], [8, 0]]); "
+            "p.project([1.0], [0.5]); p.project_near([1.0], [0.5], [1.0]); print('numba' in sys.modules, end=' '); "
+            "import sharewalk, pathlib; sc = sharewalk.load_scenario(pathlib.Path(sys.argv[1])); "
+            "import dataclasses; sc = dataclasses.replace(sc, settings=dataclasses.replace(sc.settings, duration=0.1)); "
+            "sharewalk.simulate(sc); print('numba' in sys.modules)")
+    example = str(EXAMPLES_DIR / "spline_attitude.toml")
+    env = {k: v for k, v in __import__("os").environ.items() if k != kernels.ENV_VAR}
+    out = subprocess.run([sys.executable, "-c", code, example], capture_output=True, text=True, check=True,
+                         env=env).stdout
+    assert out.split() == ["False", "True"]
 
 
 def test_the_environment_variable_is_checked(monkeypatch):

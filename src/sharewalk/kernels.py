@@ -15,16 +15,21 @@ Both are wrapped in a :class:`Kernel`, registered in :data:`KERNELS`, and tested
 :func:`use` or the environment variable ``SHAREWALK_KERNELS``:
 
 ``auto`` (default)
-    compiled when numba can be imported, else the numpy references;
+    the compiled kernels once something that runs many steps has asked for them with
+    :func:`activate` or :func:`warm_up` (the simulator does, at the start of every run),
+    when numba can be imported; the numpy references before that or without numba;
 ``numba``
-    compiled (an error if numba is missing);
+    compiled from the first call (an error if numba is missing);
 ``numpy``
     the references only (no numba import at all).
 
-numba is imported, and each kernel compiled (or loaded from its on-disk cache, next to
-this package), at its **first call**, never at ``import sharewalk``: the command line
-starts quickly and a process that never simulates never loads it. A real-time loop calls
-:func:`warm_up` before its first period so that no compilation falls on a deadline.
+So ``import sharewalk`` never imports numba, and neither does a short-lived command that
+only plans a path or reads a map (importing numba and loading the kernels costs about
+0.5 s, more than such a command's work). Each kernel is compiled, or loaded from its
+on-disk cache next to this package (``cache=True``), at its first compiled call. **A
+real-time loop calls** :func:`warm_up` **before its first period**: it selects the
+compiled kernels and compiles them then, so that no compilation falls on a deadline
+(the first compilation takes seconds; loading them from the cache about 0.5 s).
 
 A batch of N walkers through a kernel equals N single-walker calls: every kernel is a loop
 whose iterations share nothing. Kernels with ``parallel=True`` split that loop over the
@@ -47,6 +52,7 @@ PARALLEL_MIN_BATCH = 2048
 
 _choice: str | None = None  # set by use(); None: read the environment
 _numba_ok: bool | None = None
+_activated = False  # auto: compiled kernels once asked for (activate, warm_up)
 
 
 def _requested() -> str:
@@ -72,13 +78,24 @@ def numba_available() -> bool:
 def backend() -> str:
     """The backend the kernels use now: ``"numba"`` or ``"numpy"``."""
     value = _requested()
-    if value == "numpy":
+    if value == "numpy" or (value == "auto" and not _activated):
         return "numpy"
     if numba_available():
         return "numba"
     if value == "numba":
         raise RuntimeError(f"{ENV_VAR}=numba but numba cannot be imported: pip install numba")
     return "numpy"
+
+
+def activate() -> str:
+    """Ask for the compiled kernels from now on (``auto``: they run when numba can be
+    imported); returns the backend in use. Called by the simulator at the start of a run;
+    cheap once done."""
+    global _activated
+    if not _activated:
+        _activated = True
+        _refresh()
+    return backend()
 
 
 @contextlib.contextmanager
@@ -233,13 +250,14 @@ def _refresh() -> None:
 
 
 def warm_up(names: tuple[str, ...] | None = None) -> float:
-    """Compile (or load from the cache) the kernels ``names`` (default: all registered
-    ones) now, so that none compiles during a time-critical loop; returns the seconds it
-    took. A no-op with the numpy backend."""
+    """Select the compiled kernels (:func:`activate`) and compile (or load from the
+    cache) the kernels ``names`` (default: all registered ones) now, so that none
+    compiles during a time-critical loop; returns the seconds it took. Only selects with
+    the numpy backend."""
     import time
 
     t0 = time.perf_counter()
-    if backend() == "numba":
+    if activate() == "numba":
         for name in names or tuple(KERNELS):
             k = KERNELS[name]
             k._impl = k._resolve()

@@ -43,6 +43,7 @@ from ..devices import device_metric_names, simulated_devices
 from ..geometry import sampled
 from ..geometry.angles import angle_diff
 from ..geometry.path import Path
+from .. import kernels
 from ..kernels import as_batch, jitable, kernel, prange
 from ..metrics.core import DeviceCounter, LogStatistics, step_metric_classes
 from ..models.walkers import Walker
@@ -195,6 +196,7 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     pose = np.asarray(pose, dtype=float).reshape(-1, 3)
     if not np.all(np.isfinite(pose)):
         raise ValueError("initial poses must be finite")
+    kernels.activate()  # a run is many steps: the compiled kernels (backend auto) pay off
     kwargs = dict(seed=seed, world=world, monitor_approach_gain=monitor_approach_gain, walker_offset=walker_offset,
                   estimator=estimator, devices=devices, progress=progress, info=info, faults=faults,
                   writers=tuple(writers or ()), keep_log=bool(keep_log))
