@@ -406,6 +406,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--check", action="store_true",
                         help="exit with status 1 if any target is missed")
     args = parser.parse_args(argv)
+    from sharewalk import kernels
+
+    kernels.warm_up()  # the compiled kernels, compiled now (backend auto: a run would select them too)
     cfg = QUICK if args.quick else FULL
     mode = "quick" if args.quick else "full"
 
