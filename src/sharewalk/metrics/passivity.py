@@ -32,10 +32,13 @@ an estimate); batch means are over the walkers that have a value.
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from .columns import Column, columns_from_rows, largest, mean, optional, ratio, smallest, total
 
 FloatArray = NDArray[np.float64]
 
@@ -104,47 +107,47 @@ class PassivityMetrics:
             self.err_sq += np.where(ok, (v_hat - intent.v) ** 2, 0.0)
             self.err_n += ok
 
-    def walker_metrics(self, i: int, steps: int, step_dt: float) -> dict[str, Any]:
-        robot = bool(self.robot_steps[i])
+    def walker_columns(self, steps: NDArray[np.int64], step_dt: float, sel: slice = slice(None)) -> dict[str, Column]:
+        """The metrics of the walkers ``sel`` (simulated ``steps`` each) as columns."""
+        robot_steps = self.robot_steps[sel]
+        robot = robot_steps > 0
+        min_wheel = self.min_wheel[sel]
+        speed_n, err_n = self.speed_n[sel], self.err_n[sel]
         return {
-            "robot_time_fraction": float(self.robot_steps[i] / steps) if steps else 0.0,
-            "robot_windows": int(self.windows[i]),
-            "max_wheel_speed_ratio": float(self.max_ratio[i]) if robot else None,
-            "max_measured_wheel_speed_ratio": float(self.max_measured[i]) if robot else None,
-            "mean_speed_ratio": float(self.speed_sum[i] / self.speed_n[i]) if self.speed_n[i] else None,
-            "speed_estimate_rmse_mps": float(np.sqrt(self.err_sq[i] / self.err_n[i])) if self.err_n[i] else None,
-            "robot_distance_user_still_m": float(self.still_distance[i] * step_dt),
-            "robot_windows_user_still": int(self.still_windows[i]),
-            "min_robot_wheel_speed_mps": float(self.min_wheel[i]) if robot and np.isfinite(self.min_wheel[i])
-            else None,
+            "robot_time_fraction": Column(ratio(robot_steps, steps)),
+            "robot_windows": Column(self.windows[sel].astype(np.int64)),
+            "max_wheel_speed_ratio": optional(self.max_ratio[sel].copy(), robot),
+            "max_measured_wheel_speed_ratio": optional(self.max_measured[sel].copy(), robot),
+            "mean_speed_ratio": optional(ratio(self.speed_sum[sel], speed_n), speed_n != 0),
+            "speed_estimate_rmse_mps": optional(np.sqrt(ratio(self.err_sq[sel], err_n)), err_n != 0),
+            "robot_distance_user_still_m": Column(self.still_distance[sel] * step_dt),
+            "robot_windows_user_still": Column(self.still_windows[sel].astype(np.int64)),
+            "min_robot_wheel_speed_mps": optional(min_wheel.copy(), robot & np.isfinite(min_wheel)),
+        }
+
+    def walker_metrics(self, i: int, steps: int, step_dt: float) -> dict[str, Any]:
+        i = range(len(self.robot_steps))[i]
+        cols = self.walker_columns(np.array([steps]), step_dt, slice(i, i + 1))
+        return {k: c.item(0) for k, c in cols.items()}
+
+    @staticmethod
+    def aggregate_columns(cols: Mapping[str, Column]) -> dict[str, Any]:
+        """Batch values: mean fractions, ratios and errors (over the walkers that have
+        them), total windows and still distance, worst ratios and wheel speed."""
+        get = cols.get  # the ratios and means may be missing from older dicts
+        return {
+            "robot_time_fraction": mean(get("robot_time_fraction")),
+            "robot_windows": int(total(cols["robot_windows"])),
+            "max_wheel_speed_ratio": largest(get("max_wheel_speed_ratio")),
+            "max_measured_wheel_speed_ratio": largest(get("max_measured_wheel_speed_ratio")),
+            "mean_speed_ratio": mean(get("mean_speed_ratio")),
+            "speed_estimate_rmse_mps": mean(get("speed_estimate_rmse_mps")),
+            "robot_distance_user_still_m": float(total(cols["robot_distance_user_still_m"])),
+            "robot_windows_user_still": int(total(get("robot_windows_user_still"))),
+            "min_robot_wheel_speed_mps": smallest(get("min_robot_wheel_speed_mps")),
         }
 
     @staticmethod
-    def aggregate(per_walker: list[dict[str, Any]]) -> dict[str, Any]:
-        """Batch values: mean fractions, ratios and errors (over the walkers that have
-        them), total windows and still distance, worst ratios and wheel speed."""
-        def values(k: str) -> list[float]:
-            return [m[k] for m in per_walker if m.get(k) is not None]
-
-        def mean(k: str) -> float | None:
-            v = values(k)
-            return float(np.mean(v)) if v else None
-
-        def worst(k: str) -> float | None:
-            v = values(k)
-            return float(max(v)) if v else None
-
-        def lowest(k: str) -> float | None:
-            v = values(k)
-            return float(min(v)) if v else None
-        return {
-            "robot_time_fraction": mean("robot_time_fraction"),
-            "robot_windows": int(sum(m["robot_windows"] for m in per_walker)),
-            "max_wheel_speed_ratio": worst("max_wheel_speed_ratio"),
-            "max_measured_wheel_speed_ratio": worst("max_measured_wheel_speed_ratio"),
-            "mean_speed_ratio": mean("mean_speed_ratio"),
-            "speed_estimate_rmse_mps": mean("speed_estimate_rmse_mps"),
-            "robot_distance_user_still_m": float(sum(m["robot_distance_user_still_m"] for m in per_walker)),
-            "robot_windows_user_still": int(sum(m.get("robot_windows_user_still", 0) for m in per_walker)),
-            "min_robot_wheel_speed_mps": lowest("min_robot_wheel_speed_mps"),
-        }
+    def aggregate(per_walker: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+        """:meth:`aggregate_columns` of per-walker dicts."""
+        return PassivityMetrics.aggregate_columns(columns_from_rows(per_walker))

@@ -21,10 +21,13 @@ Over a batch, the cooperation index is that of the mean energy, ``1 / mean(1 / I
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from .columns import Column, columns_from_rows, largest, mean, optional, ratio, total
 
 FloatArray = NDArray[np.float64]
 
@@ -67,27 +70,37 @@ class SteeringMetrics:
             self.kp_sum += np.where(compliant, kp, 0.0)
             self.kp_n += compliant
 
+    def walker_columns(self, steps: NDArray[np.int64], step_dt: float, sel: slice = slice(None)) -> dict[str, Column]:
+        """The metrics of the walkers ``sel`` (simulated ``steps`` each) as columns."""
+        energy = self.energy[sel] / self.length
+        flows = energy > 0.0
+        kp_n = self.kp_n[sel]
+        return {
+            "cooperation_index_a2": Column(np.where(flows, 1.0 / np.where(flows, energy, 1.0), math.inf)),
+            "rigid_time_fraction": Column(ratio(self.rigid_steps[sel], steps)),
+            "rigid_activations": Column(self.activations[sel].astype(np.int64)),
+            "max_steering_deg": Column(np.degrees(self.max_phi[sel])),
+            "mean_kappa_p": optional(ratio(self.kp_sum[sel], kp_n), kp_n != 0),
+        }
+
     def walker_metrics(self, i: int, steps: int, step_dt: float) -> dict[str, Any]:
-        energy = float(self.energy[i]) / self.length
+        i = range(len(self.rigid_steps))[i]
+        cols = self.walker_columns(np.array([steps]), step_dt, slice(i, i + 1))
+        return {k: c.item(0) for k, c in cols.items()}
+
+    @staticmethod
+    def aggregate_columns(cols: Mapping[str, Column]) -> dict[str, Any]:
+        """Batch values: means, total activations, the largest steering angle."""
+        energy = float(np.mean(1.0 / cols["cooperation_index_a2"].present()))
         return {
             "cooperation_index_a2": 1.0 / energy if energy > 0.0 else math.inf,
-            "rigid_time_fraction": float(self.rigid_steps[i] / steps) if steps else 0.0,
-            "rigid_activations": int(self.activations[i]),
-            "max_steering_deg": math.degrees(float(self.max_phi[i])),
-            "mean_kappa_p": float(self.kp_sum[i] / self.kp_n[i]) if self.kp_n[i] else None,
+            "rigid_time_fraction": mean(cols["rigid_time_fraction"]),
+            "rigid_activations": int(total(cols["rigid_activations"])),
+            "max_steering_deg": largest(cols["max_steering_deg"]),
+            "mean_kappa_p": mean(cols["mean_kappa_p"]),
         }
 
     @staticmethod
-    def aggregate(per_walker: list[dict[str, Any]]) -> dict[str, Any]:
-        """Batch values: means, total activations, the largest steering angle."""
-        def mean(k: str) -> float | None:
-            v = [m[k] for m in per_walker if m[k] is not None]
-            return float(np.mean(v)) if v else None
-        energy = float(np.mean([1.0 / m["cooperation_index_a2"] for m in per_walker]))
-        return {
-            "cooperation_index_a2": 1.0 / energy if energy > 0.0 else math.inf,
-            "rigid_time_fraction": mean("rigid_time_fraction"),
-            "rigid_activations": int(sum(m["rigid_activations"] for m in per_walker)),
-            "max_steering_deg": float(max(m["max_steering_deg"] for m in per_walker)),
-            "mean_kappa_p": mean("mean_kappa_p"),
-        }
+    def aggregate(per_walker: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+        """:meth:`aggregate_columns` of per-walker dicts."""
+        return SteeringMetrics.aggregate_columns(columns_from_rows(per_walker))

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import importlib
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -45,13 +46,17 @@ class Result:
         Empty (``{}``) for a run with ``keep_log=False`` (see :attr:`has_log`).
     metrics : dict
         Batch metrics (see :mod:`sharewalk.metrics.core`).
-    per_walker : list of dict
-        The same metrics for each walker.
+    per_walker : sequence of dict
+        The same metrics for each walker: a
+        :class:`~sharewalk.metrics.columns.WalkerMetrics` (kept as columns, one array
+        per metric in ``per_walker.columns``; the dicts are built at the first read of
+        one), or a list of dicts. Index it, iterate over it, ``len`` it as a list;
+        ``list(result.per_walker)`` is a plain list (for ``json``).
     """
 
     log: dict[str, NDArray[np.float64]]
     metrics: dict[str, Any]
-    per_walker: list[dict[str, Any]]
+    per_walker: Sequence[dict[str, Any]]
     path: Path
     world: Any = None
     settings: Any = None

@@ -34,7 +34,7 @@ from typing import BinaryIO, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.lib.format import write_array_header_1_0
-from numpy.typing import NDArray
+from numpy.typing import DTypeLike, NDArray
 
 FloatArray = NDArray[np.float64]
 
@@ -65,13 +65,27 @@ class MemoryWriter:
     """The whole log in memory: preallocated ``(capacity_rows, B)`` float columns filled
     row by row (NaN where a row had no value), trimmed to the rows written by
     :meth:`arrays`. The default writer of :func:`~sharewalk.sim.simulate_walkers`, whose
-    :meth:`arrays` is ``Result.log``; memory ``8 * capacity_rows * B`` bytes per column."""
+    :meth:`arrays` is ``Result.log``; memory ``8 * capacity_rows * B`` bytes per column
+    (4 with ``float32``).
 
-    def __init__(self) -> None:
+    ``dtype`` is that of the stored float columns: ``float64`` (the default, what the
+    loop computes) or ``float32`` (half the memory, for a log kept only to draw figures:
+    about 7 significant digits, e.g. ``t`` to 2 us at 30 s; the metrics never come from
+    it). A column whose values come as integers or bools stays ``float64`` whatever
+    ``dtype``, so that every count below 2**53 stays exact.
+    """
+
+    #: The float dtypes a MemoryWriter stores.
+    DTYPES = (np.dtype(np.float64), np.dtype(np.float32))
+
+    def __init__(self, dtype: DTypeLike = np.float64) -> None:
+        self.dtype = np.dtype(dtype)
+        if self.dtype not in self.DTYPES:
+            raise ValueError(f"MemoryWriter dtype {self.dtype}: expected float64 or float32")
         self.batch = 0
         self.capacity = 0
         self.every = 1
-        self.cols: dict[str, FloatArray] = {}
+        self.cols: dict[str, NDArray[np.floating]] = {}
         self.n = 0
 
     def begin(self, batch: int, capacity_rows: int, every: int) -> None:
@@ -79,21 +93,27 @@ class MemoryWriter:
         self.cols = {}
         self.n = 0
 
+    def _column_dtype(self, val: object) -> np.dtype:
+        if self.dtype == np.float64:
+            return self.dtype
+        kind = val.dtype.kind if isinstance(val, np.ndarray | np.generic) else np.asarray(val).dtype.kind
+        return self.dtype if kind in "fc" else np.dtype(np.float64)  # integer or bool values: exact in float64
+
     def write(self, row: Mapping[str, FloatArray]) -> None:
         for key, val in row.items():
             col = self.cols.get(key)
             if col is None:
-                col = self.cols[key] = np.full((self.capacity, self.batch), np.nan)
+                col = self.cols[key] = np.full((self.capacity, self.batch), np.nan, dtype=self._column_dtype(val))
             col[self.n] = val
         self.n += 1
 
     def end(self) -> None:
         pass
 
-    def arrays(self) -> dict[str, FloatArray]:
+    def arrays(self) -> dict[str, NDArray[np.floating]]:
         """The log: ``(T, B)`` arrays (views of the columns) for the ``T`` rows written;
         the :data:`LOG_COLUMNS` are there (empty) even when no row was."""
-        out = {k: np.empty((0, self.batch)) for k in LOG_COLUMNS}  # an empty run still has its columns
+        out = {k: np.empty((0, self.batch), dtype=self.dtype) for k in LOG_COLUMNS}  # an empty run still has its columns
         out.update({k: v[: self.n] for k, v in self.cols.items()})
         return out
 
