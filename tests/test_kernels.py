@@ -187,3 +187,25 @@ def test_locate_is_numpys_searchsorted(seed):
     assert np.array_equal(got, want)
     _close(sampled.evaluate.compiled(s_samples, table, last, s[:-2]),
            sampled.evaluate_reference(s_samples, table, last, s[:-2]))
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_global_projection_kernel_on_random_paths(seed):
+    """Candidates, chord tie-breaking and refinement as numpy does, including points equally
+    close to two branches (a closed path's start and end)."""
+    rng, path, (s_samples, table, last, length, spacing), s, px, py, _ = _path_cases(200 + seed, 400)
+    xs, ys = table[:, 6], table[:, 7]
+    k = 16
+    _, idx = path._tree().query(np.column_stack([px, py]), k=k)
+    args = (s_samples, table, last, length, spacing, xs, ys, path._seg_dx, path._seg_dy, path._seg_len2, px, py,
+            np.ascontiguousarray(idx.astype(np.int64)), 1e-3, 0.5, 2)
+    want = sampled.project_candidates.reference(*args)
+    _close(sampled.project_candidates.compiled(*args), want)
+    _close(sampled.project_candidates.source(*args[:10], px[:20], py[:20], args[12][:20], *args[13:]),
+           sampled.project_candidates.reference(*args[:10], px[:20], py[:20], args[12][:20], *args[13:]))
+    circle = Path.arc((0.0, 0.0), 2.0, 0.0, 2 * np.pi * 0.999)
+    cx, cy, _ = circle.pose(np.array([0.0]))
+    with kernels.use("numpy"):
+        ref = circle.project(cx + 0.01, cy)
+    got = circle.project(cx + 0.01, cy)
+    _close(tuple(got), tuple(ref))

@@ -413,27 +413,12 @@ class Path:
         k = min(candidates, len(self._s))
         # the k-d tree's query is the search's cost: spread it over the cores for big batches
         _, idx = self._tree().query(np.column_stack([px, py]), k=k, workers=-1 if len(px) >= 2048 else 1)
-        idx = np.asarray(idx).reshape(len(px), k)
-        seg = np.concatenate([idx - 1, idx], axis=1)
-        np.clip(seg, 0, self._last, out=seg)
-        dx = px[:, None] - self._x[seg]
-        dy = py[:, None] - self._y[seg]
-        t = np.clip((dx * self._seg_dx[seg] + dy * self._seg_dy[seg]) / self._seg_len2[seg], 0.0, 1.0)
-        ex = dx - t * self._seg_dx[seg]
-        ey = dy - t * self._seg_dy[seg]
-        d2 = ex * ex + ey * ey
-        # among (nearly) equally close candidates take the earliest along the path, so that
-        # a walker at the start of a closed or self-approaching path is placed at its start
-        s_cand = self._s[seg] + t * (self._s[seg + 1] - self._s[seg])
-        rows = np.arange(len(px))
-        best = np.argmin(d2, axis=1)
-        near = d2 <= (np.sqrt(d2[rows, best])[:, None] + tie_tolerance) ** 2
-        earlier = near & (s_cand < s_cand[rows, best][:, None] - BRANCH_GAP_M)
-        best = np.where(earlier.any(axis=1), np.argmin(np.where(earlier, s_cand, np.inf), axis=1), best)
-        bseg = seg[rows, best]
-        s = self._s[bseg] + t[rows, best] * (self._s[bseg + 1] - self._s[bseg])
-        s = self.refine(px, py, s, newton_steps)
-        return self._projection_at(px, py, s, shape)
+        idx = np.ascontiguousarray(np.asarray(idx, dtype=np.int64).reshape(len(px), k))
+        out = sampled.project_candidates(self._s, self._table, self._last, self.length, self.spacing,
+                                         self._x, self._y, self._seg_dx, self._seg_dy, self._seg_len2,
+                                         *as_batch(px, py), idx, float(tie_tolerance), BRANCH_GAP_M,
+                                         int(newton_steps))
+        return Projection(*(a.reshape(shape) for a in out))
 
     def project_near(self, x: ArrayLike, y: ArrayLike, s_guess: ArrayLike,
                      newton_steps: int = 2) -> Projection:
@@ -470,20 +455,6 @@ class Path:
             step = np.clip(step, -self.spacing, self.spacing)
             s = np.clip(s + step, 0.0, self.length)
         return s
-
-    def _projection_at(self, px: FloatArray, py: FloatArray, s: FloatArray,
-                       shape: tuple[int, ...]) -> Projection:
-        p = self.evaluate(s)
-        c, sn = np.cos(p.theta), np.sin(p.theta)
-        ex = px - p.x
-        ey = py - p.y
-        lx = ex * c + ey * sn
-        inside = (s > 0.0) & (s < self.length)
-        lx = np.where(inside, 0.0, lx)
-        l = -ex * sn + ey * c
-        dist = np.hypot(ex, ey)
-        r = lambda a: a.reshape(shape)  # noqa: E731
-        return Projection(r(s), r(l), r(lx), r(dist), r(p.x), r(p.y), r(p.theta), r(p.curvature))
 
     def __repr__(self) -> str:
         return f"Path(length={self.length:.3f} m, pieces={len(self.pieces)})"

@@ -165,32 +165,115 @@ def project_near(s_samples: FloatArray, table: FloatArray, last: int, length: fl
     n = len(px)
     out = np.empty((8, n))  # rows: s, l_y, l_x, distance, x_d, y_d, theta_d, c
     for j in prange(n):
-        s = s0[j]
-        for _ in range(steps):
-            x, y, th, c, _dk = point(s_samples, table, last, min(max(s, 0.0), length))
-            cs = math.cos(th)
-            sn = math.sin(th)
-            ex = px[j] - x
-            ey = py[j] - y
-            along = ex * cs + ey * sn
-            lat = -ex * sn + ey * cs
-            denom = 1.0 - c * lat
-            step = along / denom if denom > NEWTON_MIN_DENOMINATOR else along
-            # np.clip of a NaN is NaN; min/max would drop it
-            step = step if step != step else min(max(step, -spacing), spacing)
-            s = s + step
-            s = s if s != s else min(max(s, 0.0), length)
-        x, y, th, c, _dk = point(s_samples, table, last, s if s != s else min(max(s, 0.0), length))
+        (out[0, j], out[1, j], out[2, j], out[3, j], out[4, j], out[5, j], out[6, j],
+         out[7, j]) = near_point(s_samples, table, last, length, spacing, px[j], py[j], s0[j], steps)
+    return out
+
+
+@jitable
+def near_point(s_samples: FloatArray, table: FloatArray, last: int, length: float, spacing: float, px: float,
+               py: float, s: float, steps: int) -> tuple[float, float, float, float, float, float, float, float]:
+    """:func:`project_near_reference` for one point: ``(s, l_y, l_x, distance, x_d, y_d,
+    theta_d, c)`` after ``steps`` Newton steps from ``s``."""
+    for _ in range(steps):
+        x, y, th, c, _dk = point(s_samples, table, last, min(max(s, 0.0), length))
         cs = math.cos(th)
         sn = math.sin(th)
-        ex = px[j] - x
-        ey = py[j] - y
-        out[0, j] = s
-        out[1, j] = -ex * sn + ey * cs
-        out[2, j] = 0.0 if (s > 0.0 and s < length) else ex * cs + ey * sn
-        out[3, j] = math.hypot(ex, ey)
-        out[4, j] = x
-        out[5, j] = y
-        out[6, j] = th
-        out[7, j] = c
+        ex = px - x
+        ey = py - y
+        along = ex * cs + ey * sn
+        lat = -ex * sn + ey * cs
+        denom = 1.0 - c * lat
+        step = along / denom if denom > NEWTON_MIN_DENOMINATOR else along
+        # np.clip of a NaN is NaN; min/max would drop it
+        step = step if step != step else min(max(step, -spacing), spacing)
+        s = s + step
+        s = s if s != s else min(max(s, 0.0), length)
+    x, y, th, c, _dk = point(s_samples, table, last, s if s != s else min(max(s, 0.0), length))
+    cs = math.cos(th)
+    sn = math.sin(th)
+    ex = px - x
+    ey = py - y
+    l_x = 0.0 if (s > 0.0 and s < length) else ex * cs + ey * sn
+    return s, -ex * sn + ey * cs, l_x, math.hypot(ex, ey), x, y, th, c
+
+
+# ------------------------------------------------------------------ global projection
+def project_candidates_reference(s_samples: FloatArray, table: FloatArray, last: int, length: float,
+                                 spacing: float, xs: FloatArray, ys: FloatArray, seg_dx: FloatArray,
+                                 seg_dy: FloatArray, seg_len2: FloatArray, px: FloatArray, py: FloatArray,
+                                 idx: NDArray[np.int64], tie_tolerance: float, branch_gap: float,
+                                 steps: int) -> tuple[FloatArray, ...]:
+    """The global projection of :meth:`Path.project` from its candidate samples ``idx``
+    (B, k), the nearest samples of each point: each proposes its two adjacent chords, the
+    closest chord point wins (ties within ``tie_tolerance`` go to the smallest ``s``
+    more than ``branch_gap`` earlier), then :func:`project_near_reference` refines it.
+    Returns the rows of :func:`project_near_reference`."""
+    seg = np.concatenate([idx - 1, idx], axis=1)
+    np.clip(seg, 0, last, out=seg)
+    dx = px[:, None] - xs[seg]
+    dy = py[:, None] - ys[seg]
+    t = np.clip((dx * seg_dx[seg] + dy * seg_dy[seg]) / seg_len2[seg], 0.0, 1.0)
+    ex = dx - t * seg_dx[seg]
+    ey = dy - t * seg_dy[seg]
+    d2 = ex * ex + ey * ey
+    # among (nearly) equally close candidates take the earliest along the path, so that
+    # a walker at the start of a closed or self-approaching path is placed at its start
+    s_cand = s_samples[seg] + t * (s_samples[seg + 1] - s_samples[seg])
+    rows = np.arange(len(px))
+    best = np.argmin(d2, axis=1)
+    near = d2 <= (np.sqrt(d2[rows, best])[:, None] + tie_tolerance) ** 2
+    earlier = near & (s_cand < s_cand[rows, best][:, None] - branch_gap)
+    best = np.where(earlier.any(axis=1), np.argmin(np.where(earlier, s_cand, np.inf), axis=1), best)
+    bseg = seg[rows, best]
+    s = s_samples[bseg] + t[rows, best] * (s_samples[bseg + 1] - s_samples[bseg])
+    return project_near_reference(s_samples, table, last, length, spacing, px, py, s, steps)
+
+
+def _project_candidates_example() -> tuple[object, ...]:
+    s, table, last = _example_path()
+    xs, ys = table[:, 6], table[:, 7]
+    dx, dy = np.diff(xs), np.diff(ys)
+    px, py = np.array([0.5, 1.0]), np.array([0.3, -0.2])
+    idx = np.argsort((xs[None, :] - px[:, None]) ** 2 + (ys[None, :] - py[:, None]) ** 2, axis=1)[:, :4]
+    return (s, table, last, 2.0, 0.02, xs, ys, dx, dy, np.maximum(dx * dx + dy * dy, 1e-300), px, py,
+            np.ascontiguousarray(idx.astype(np.int64)), 1e-3, 0.5, 2)
+
+
+@kernel("path.project_candidates", project_candidates_reference, example=_project_candidates_example,
+        parallel=True, batch_arg=10)
+def project_candidates(s_samples: FloatArray, table: FloatArray, last: int, length: float, spacing: float,
+                       xs: FloatArray, ys: FloatArray, seg_dx: FloatArray, seg_dy: FloatArray, seg_len2: FloatArray,
+                       px: FloatArray, py: FloatArray, idx: NDArray[np.int64], tie_tolerance: float,
+                       branch_gap: float, steps: int) -> FloatArray:
+    n, k = idx.shape
+    out = np.empty((8, n))  # the rows of project_near
+    for j in prange(n):
+        m = 2 * k
+        d2 = np.empty(m)
+        sc = np.empty(m)
+        for c in range(m):
+            g = idx[j, c - k] if c >= k else idx[j, c] - 1  # the chords before, then after, each candidate
+            g = min(max(g, 0), last)
+            dx = px[j] - xs[g]
+            dy = py[j] - ys[g]
+            t = (dx * seg_dx[g] + dy * seg_dy[g]) / seg_len2[g]
+            t = min(max(t, 0.0), 1.0) if t == t else t
+            ex = dx - t * seg_dx[g]
+            ey = dy - t * seg_dy[g]
+            d2[c] = ex * ex + ey * ey
+            sc[c] = s_samples[g] + t * (s_samples[g + 1] - s_samples[g])
+        best = 0
+        for c in range(1, m):  # argmin: the first of equal minima
+            if d2[c] < d2[best]:
+                best = c
+        reach = (math.sqrt(d2[best]) + tie_tolerance) ** 2
+        limit = sc[best] - branch_gap
+        earliest = -1
+        for c in range(m):
+            if d2[c] <= reach and sc[c] < limit and (earliest < 0 or sc[c] < sc[earliest]):
+                earliest = c
+        s0 = sc[earliest] if earliest >= 0 else sc[best]
+        (out[0, j], out[1, j], out[2, j], out[3, j], out[4, j], out[5, j], out[6, j],
+         out[7, j]) = near_point(s_samples, table, last, length, spacing, px[j], py[j], s0, steps)
     return out
