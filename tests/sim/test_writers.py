@@ -187,7 +187,7 @@ def test_the_memory_estimate_counts_the_log_only_when_it_is_kept():
     assert kept.log == sc.settings.log_bytes(1000, kept.columns) > 0 and kept.columns >= len(LOG_COLUMNS)
     assert light.log == 0 and light.columns == 0 and light.total == light.work
     # a budget that holds the working arrays but not the log: refused with it, run without it
-    settings = SimSettings(duration=60.0)
+    settings = SimSettings(duration=60.0, log_every=1)  # every step: a log of 8,572 rows x 1,000 walkers
     budget = int(2 * light.work + 0.5 * settings.log_bytes(1000, kept.columns))
     with pytest.raises(sharewalk.sim.loop.ResourceLimitError) as info:
         run(sc, batch=1000, settings=settings, memory_budget=budget)
@@ -199,7 +199,7 @@ def test_a_run_without_a_log_needs_far_less_memory(tmp_path, capsys):
     """2,000 walkers over 20 s (2,858 steps): the peak traced memory of the full log, of
     the metrics-only run and of the metrics-only run streaming its log to an NpzWriter,
     with the same metrics (and, in the file, the same log)."""
-    sc = parse_scenario({**BASE, "sim": {"duration_s": 20.0, "seed": 1},
+    sc = parse_scenario({**BASE, "sim": {"duration_s": 20.0, "seed": 1, "log_every": 1},
                          "path": {"waypoints": [[0, 0], [40, 0]]}, "vehicle": {"model": "unicycle",
                                                                             "pose": [0.0, 0.3, 0.0]},
                          "controller": {"strategy": "path_following"}})

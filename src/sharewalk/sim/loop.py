@@ -201,8 +201,7 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
                   estimator=estimator, devices=devices, progress=progress, info=info, faults=faults,
                   writers=tuple(writers or ()), keep_log=bool(keep_log))
     budget = default_memory_budget() if memory_budget is None else int(memory_budget)
-    if (_lower_bound_bytes(settings, len(pose), keep_log) > PROBE_THRESHOLD_BYTES
-            or len(pose) * _MIN_WALKER_BYTES > budget):
+    if _lower_bound_bytes(settings, len(pose), keep_log) > min(PROBE_THRESHOLD_BYTES, budget / 4):
         need = estimate_run_bytes(path, walker, user, controller, pose, settings, world=world, estimator=estimator,
                                   keep_log=keep_log)
         if need.total > budget:
@@ -421,7 +420,8 @@ def monitor_errors(theta: FloatArray, theta_d: FloatArray, l_y: FloatArray, k: f
 MEMORY_SHARE = 0.6
 #: Memory budget where the available memory cannot be read [bytes].
 FALLBACK_MEMORY_BUDGET = 8 * 1024**3
-#: Runs whose plain lower bound of memory passes this [bytes] are estimated by probing.
+#: Runs whose plain lower bound of memory passes this [bytes], or a quarter of the
+#: budget, are estimated by probing.
 PROBE_THRESHOLD_BYTES = 256 * 1024**2
 #: Fewest bytes one walker needs per step (pose, speeds, a few states and their
 #: temporaries); the lower bound that decides whether to probe.
