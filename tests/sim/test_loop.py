@@ -123,3 +123,31 @@ def test_non_finite_initial_pose_is_rejected():
 def test_passive_command_shape():
     c = Command.passive(3)
     assert c.authority.shape == (3,) and not c.authority.any()
+
+
+def test_unset_log_every_logs_a_batch_within_the_row_budget():
+    from sharewalk.sim.loop import AUTO_LOG_ROWS
+
+    s = SimSettings(duration=30.0)
+    assert s.log_every is None and s.log_interval(1) == 1 and s.log_interval(200) == 1
+    assert s.log_interval(10_000) == 43  # 10,000 x 4,287 rows / 1e6, rounded up
+    assert 10_000 * (s.steps // 43 + 1) <= AUTO_LOG_ROWS
+    assert SimSettings(duration=30.0, log_every=1).log_interval(10_000) == 1  # asked for: every step
+
+
+def test_metrics_count_every_step_whatever_the_log_rate():
+    """The core metrics accumulate at every step: a decimated log changes the log only."""
+    every = run(settings=SimSettings(duration=3.0, log_every=1))
+    sparse = run(settings=SimSettings(duration=3.0, log_every=25))
+    assert sparse.log["t"].shape[0] < every.log["t"].shape[0] / 20
+    for key, value in every.metrics.items():
+        assert sparse.metrics[key] == value, key
+
+
+def test_float32_log_halves_the_log_and_keeps_the_metrics():
+    a = run(settings=SimSettings(duration=2.0))
+    b = run(settings=SimSettings(duration=2.0, log_precision="float32"))
+    assert b.log["x"].dtype == np.float32 and a.log["x"].dtype == np.float64
+    assert np.allclose(a.log["x"], b.log["x"], rtol=1e-6, atol=1e-6)
+    assert a.metrics == b.metrics
+    assert SimSettings(duration=2.0, log_precision="float32").log_bytes(10) * 2 == SimSettings(duration=2.0).log_bytes(10)

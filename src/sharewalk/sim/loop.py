@@ -80,6 +80,9 @@ class SimSettings:
         doc=f"log one step in this many for the per-step log and figures (metrics count every step); "
             f"unset: 1, or the fewest steps that keep the log of a batch run within {AUTO_LOG_ROWS:,} walker-rows",
         ge=1, le=MAX_STEPS)
+    log_precision: str = param("float64", unit="", symbol="", source="chosen",
+                               doc="float type of the in-memory log (float32 halves it: logs kept for figures)",
+                               choices=("float64", "float32"))
     goal_tolerance: float = param(1.0, unit="m", symbol="", source="chosen",
                                   doc="distance to the path end that counts as arrival", gt=0.0, le=100.0)
     stop_at_path_end: bool = param(True, unit="", doc="stop a walker when it passes the normal line at the "
@@ -106,8 +109,9 @@ class SimSettings:
             raise ParameterError("actuation_delay", f"{self.actuation_delay:g} s is shorter than half a step "
                                  f"(dt = {self.dt:g} s) and would be rounded to no delay")
 
-    def log_bytes(self, batch: int, columns: int = 24, itemsize: int = 8) -> int:
-        """Memory [bytes] of a full log of ``columns`` float columns for ``batch`` walkers."""
+    def log_bytes(self, batch: int, columns: int = 24) -> int:
+        """Memory [bytes] of the in-memory log of ``columns`` float columns for ``batch`` walkers."""
+        itemsize = 4 if self.log_precision == "float32" else 8
         return (self.steps // self.log_interval(batch) + 1) * batch * columns * itemsize
 
     def log_interval(self, batch: int) -> int:
@@ -248,7 +252,7 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
     omega_meas = zeros.copy()
     # the metrics' statistics accumulate at every step, whatever the log's rate
     stats = LogStatistics(batch)
-    log = MemoryWriter() if keep_log else None
+    log = MemoryWriter(dtype=settings.log_precision) if keep_log else None
     sinks = (*((log,) if log is not None else ()), *writers)
     every = settings.log_interval(batch)
     for w in sinks:
