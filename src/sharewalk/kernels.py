@@ -195,7 +195,6 @@ _PLAIN_PRANGE = prange
 KERNELS: dict[str, Kernel] = {}
 #: Scalar helpers that kernel sources call (see :func:`jitable`).
 HELPERS: list[Callable[..., Any]] = []
-_helpers_compiled = False
 
 
 def jitable(fn: Callable[..., Any]) -> Callable[..., Any]:
@@ -208,23 +207,66 @@ def jitable(fn: Callable[..., Any]) -> Callable[..., Any]:
 
 
 def _compile_helpers() -> None:
-    global _helpers_compiled
-    if _helpers_compiled:
-        return
+    """Compile the helpers registered since the last call and rebind every ``sharewalk``
+    module name bound to a plain helper (or to :func:`prange`) to its compiled form, so a
+    module imported after the first compilation is covered too."""
     import sys
 
     import numba
 
-    originals = [*HELPERS, _PLAIN_PRANGE]
-    compiled = [numba.njit(cache=True, nogil=True)(fn) for fn in HELPERS] + [numba.prange]
+    _configure_cache()
+    for fn in HELPERS:
+        if id(fn) not in _COMPILED_HELPERS:
+            _COMPILED_HELPERS[id(fn)] = (fn, numba.njit(cache=True, nogil=True)(fn))
+    if len(HELPERS) == _helpers_bound[0] and len(sys.modules) == _helpers_bound[1]:
+        return  # nothing new since the last rebinding
+    plain = {id(fn): jitted for fn, jitted in _COMPILED_HELPERS.values()}
+    plain[id(_PLAIN_PRANGE)] = numba.prange
     for name, module in list(sys.modules.items()):
-        if module is None or not (name == "sharewalk" or name.startswith("sharewalk.")):
-            continue
+        if module is None or name == __name__ or not (name == "sharewalk" or name.startswith("sharewalk.")):
+            continue  # (this module keeps its plain prange and helpers list)
         for attr, value in list(vars(module).items()):
-            for plain, jitted in zip(originals, compiled, strict=True):
-                if value is plain:
-                    setattr(module, attr, jitted)
-    _helpers_compiled = True
+            jitted = plain.get(id(value))
+            if jitted is not None and (value is _PLAIN_PRANGE or value in HELPERS):
+                setattr(module, attr, jitted)
+    _helpers_bound[:] = [len(HELPERS), len(sys.modules)]
+
+
+#: plain helper id -> (helper, its compiled form); [helpers, modules] at the last rebinding
+_COMPILED_HELPERS: dict[int, tuple[Callable[..., Any], Any]] = {}
+_helpers_bound = [-1, -1]
+_cache_configured = False
+
+
+def cache_directory() -> str:
+    """Where the compiled kernels are cached: ``$NUMBA_CACHE_DIR`` (or
+    ``$XDG_CACHE_HOME/sharewalk``, ``~/.cache/sharewalk``) / ``kernels-<hash>``, the hash
+    of numba's version and of every source file of this package that defines a kernel or
+    a helper. numba checks only a kernel's own file before it reuses a cached kernel; a
+    change in a helper it calls from another file changes the hash, hence the directory."""
+    import hashlib
+    import pathlib
+
+    import numba
+
+    digest = hashlib.sha256(numba.__version__.encode())
+    root = pathlib.Path(__file__).resolve().parent
+    for f in sorted(root.rglob("*.py")):
+        text = f.read_bytes()
+        if b"@jitable" in text or b"@kernel(" in text:
+            digest.update(f.relative_to(root).as_posix().encode() + b"\0" + text)
+    base = os.environ.get("NUMBA_CACHE_DIR") or os.path.join(
+        os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache"), "sharewalk")
+    return os.path.join(base, "kernels-" + digest.hexdigest()[:16])
+
+
+def _configure_cache() -> None:
+    global _cache_configured
+    if not _cache_configured:
+        import numba
+
+        numba.config.CACHE_DIR = cache_directory()
+        _cache_configured = True
 
 
 def kernel(name: str, reference: Callable[..., Any], *, example: Callable[[], tuple[Any, ...]],
@@ -242,6 +284,8 @@ def kernel(name: str, reference: Callable[..., Any], *, example: Callable[[], tu
         return k
 
     return wrap
+
+
 
 
 def _refresh() -> None:
