@@ -61,6 +61,12 @@ and a user window ``floor(T_U / dt)`` steps. ``h`` is set at the jump that opens
 ``|omega - omega*| <= Omega`` selecting the projection (the ``<=`` of (6.1); the
 ``sign`` of (6.5) would give 0 at equality). ``T_U`` is recomputed by (6.12) from the
 latest estimates whenever a user window starts.
+
+A step is the kernel :data:`passivity_step` (:mod:`sharewalk.kernels`): its numpy
+reference :func:`passivity_step_reference` is the vectorized step, and its compiled form
+one loop over the walkers with the same comparisons in the same order (a few
+microseconds per step for one walker; ``tests/control/test_strategy_kernels.py`` checks
+them equal, also exactly at the thresholds).
 """
 
 from __future__ import annotations
@@ -73,14 +79,23 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._params import ParameterError, param, validate
-from ..geometry.frenet import advance_abscissa
+from ..geometry import frenet, sampled
 from ..geometry.path import Path
+from ..kernels import as_batch, jitable, kernel, prange
 from ..models.geometry import WalkerGeometry
 from ..models.kinematics import unicycle_to_wheels
 from .approach import TanhApproach
-from .base import Command, ControllerBase, Observation, sanitize, walker_geometry
+from .base import MAX_ANGULAR_SPEED, Command, ControllerBase, Observation, sanitize, walker_geometry
 from .hybrid import hysteresis
-from .laws import attitude_terms, frame_signals, initial_abscissa
+from .laws import (
+    FrameTerms,
+    frame_point,
+    frame_signals,
+    frame_terms_reference,
+    gamma_term,
+    initial_abscissa,
+    observation_ok,
+)
 
 FloatArray = NDArray[np.float64]
 DEG = math.pi / 180.0
@@ -181,12 +196,19 @@ class PassivityState(NamedTuple):
 def user_window(params: PassivityParams, v_hat: FloatArray, omega_hat: FloatArray) -> FloatArray:
     """``T_U`` of (6.12): ``min(a1 / (a2 |v_hat| + a3 |omega_hat|), T_U^max)`` (``T_U^max``
     when not adaptive, or for a still walker)."""
-    if not params.adaptive_user_window:
-        return np.full(np.shape(v_hat), params.user_window_max)
-    den = params.a2 * np.abs(v_hat) + params.a3 * np.abs(omega_hat)
+    return _user_window(v_hat, omega_hat, float(params.adaptive_user_window), params.a1, params.a2, params.a3,
+                        params.user_window_max)
+
+
+def _user_window(v_hat: FloatArray, omega_hat: FloatArray, adaptive: float, a1: float, a2: float, a3: float,
+                 user_window_max: float) -> FloatArray:
+    """:func:`user_window` on the parameters as floats (``adaptive``: 1 or 0)."""
+    if not adaptive > 0.5:
+        return np.full(np.shape(v_hat), user_window_max)
+    den = a2 * np.abs(v_hat) + a3 * np.abs(omega_hat)
     with np.errstate(divide="ignore"):
-        t = np.where(den > 0.0, params.a1 / np.where(den > 0.0, den, 1.0), np.inf)
-    return np.minimum(t, params.user_window_max)
+        t = np.where(den > 0.0, a1 / np.where(den > 0.0, den, 1.0), np.inf)
+    return np.minimum(t, user_window_max)
 
 
 def projection_selected(omega: FloatArray, omega_star: FloatArray, omega_threshold: float) -> FloatArray:
@@ -212,12 +234,369 @@ def forward_velocity(v_hat: FloatArray, curvature: FloatArray, h: FloatArray, al
     return np.where(h > 0.5, projected, np.minimum(alpha * np.maximum(v_hat, 0.0), projected))
 
 
+def _take_estimate(take: NDArray[np.bool_], jump: NDArray[np.bool_], run_v: FloatArray, run_om: FloatArray,
+                   v_hat: FloatArray, om_hat: FloatArray, estimated: FloatArray, h: FloatArray,
+                   curvature: FloatArray, omega: FloatArray, axle_length: float,
+                   omega_threshold: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The jump that may open a robot window: the running estimate becomes ``v_hat``,
+    ``omega_hat`` where ``take``, and ``h`` of (6.5) is set where ``jump``, comparing the
+    measured ``omega`` with the projection's ``omega*``."""
+    v_hat = np.where(take, np.maximum(run_v, 0.0), v_hat)
+    om_hat = np.where(take, run_om, om_hat)
+    estimated = np.where(take, 1.0, estimated)
+    omega_star = curvature * projected_velocity(v_hat, curvature, axle_length)
+    h = np.where(jump, projection_selected(omega, omega_star, omega_threshold), h)
+    return v_hat, om_hat, estimated, h
+
+
+# ------------------------------------------------------------------ the step: numpy reference and kernel
+#: Rows of the step's result (:func:`passivity_step_reference`, :data:`passivity_step`): the
+#: fields of the new :class:`PassivityState`, then the command and the signals.
+STEP_ROWS = (*PassivityState._fields, "omega", "motor_right", "motor_left", "sig_s", "l_x", "l_y", "theta_tilde",
+             "e_theta", "v_star", "omega_star", "curvature")
+
+
+def passivity_step_reference(s_samples: FloatArray, table: FloatArray, last: int, length: float, s: FloatArray,
+                             q: FloatArray, p: FloatArray, h: FloatArray, tau_u: FloatArray, tau_r: FloatArray,
+                             t_u: FloatArray, v_hat: FloatArray, omega_hat: FloatArray, estimated: FloatArray,
+                             run_v: FloatArray, run_omega: FloatArray, count: FloatArray, motors: FloatArray,
+                             walking: FloatArray, x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatArray,
+                             omega: FloatArray, actuated: FloatArray, has_actuated: float, alpha: float,
+                             omega_threshold: float, theta_q1: float, theta_q2: float, robot_window: float,
+                             user_window_max: float, adaptive_user_window: float, a1: float, a2: float, a3: float,
+                             kappa: float, kappa_x: float, k: float, speed_filter: float,
+                             inner_wheel_forward: float, min_pace: float, time_windows: float,
+                             pace_freshness: float, axle_length: float, wheel_radius: float,
+                             dt: float) -> tuple[FloatArray, ...]:
+    """One step of :class:`SimulatedPassivity` in numpy (the reference of the kernel
+    :data:`passivity_step`): the state fields, the observation (``actuated`` is used when
+    ``has_actuated`` is 1, else the walker reports none), the parameters as floats (the
+    booleans as 1 or 0, ``k`` the approach gain) and ``dt``. Returns the rows
+    :data:`STEP_ROWS`: the new state, ``omega`` and the wheel references of the command,
+    and the signals (``sig_s`` is the logged ``s``)."""
+    state = PassivityState(s, q, p, h, tau_u, tau_r, t_u, v_hat, omega_hat, estimated, run_v, run_omega, count,
+                           motors, walking)
+    obs, valid = sanitize(Observation(0.0, x, y, theta, v, omega, actuated=actuated if has_actuated > 0.5 else None))
+    with np.errstate(over="ignore", invalid="ignore"):  # a pose far off the map overflows
+        f = FrameTerms(*frame_terms_reference(s_samples, table, last, state.s, obs.x, obs.y, obs.theta, k))
+        xi_dot = frenet.frame_velocity(f.theta_tilde, f.l_x, kappa_x)  # (4.7)
+        lateral = frenet.lateral_rate(f.curvature, f.l_x, f.theta_tilde, 1.0, xi_dot)
+        e = f.e_theta
+        raw = gamma_term(f.curvature, xi_dot, lateral, f.ddelta) - kappa * e  # (6.2): omega* = v curvature
+    finite = np.isfinite(raw) & np.isfinite(e) & np.isfinite(xi_dot)
+    if not finite.all():  # such a walker is released, as for an invalid observation
+        valid = finite if valid is None else valid & finite
+        e = np.where(finite, e, 0.0)
+    b = axle_length
+    curvature = np.where(finite, raw, 0.0)
+    if inner_wheel_forward > 0.5:  # at most a pivot about the inner wheel (|c| = 2 / b)
+        curvature = np.clip(curvature, -2.0 / b, 2.0 / b)
+
+    # the user's pace: an exponential moving average of the encoder velocities over the
+    # samples of the current user window (measured while the motors were off)
+    # (the walker reports whether its motors drove the last step; else the last command)
+    motors = state.motors if obs.actuated is None else np.where(np.isfinite(obs.actuated), obs.actuated, 1.0)
+    user_sample = motors < 0.5
+    gain = np.where(state.count > 0, 1.0 - math.exp(-dt / speed_filter), 1.0)
+    run_v = np.where(user_sample, state.run_v + gain * (obs.v - state.run_v), state.run_v)
+    run_om = np.where(user_sample, state.run_omega + gain * (obs.omega - state.run_omega), state.run_omega)
+    count = state.count + user_sample
+    # is the user walking now? The filtered pace remembers a walking pace for a few
+    # filter time constants after a stop, so the hand-over also needs the latest
+    # user-in-control samples themselves at a walking speed (samples driven by the
+    # motors say nothing about the user and leave this unchanged)
+    walking = np.where(user_sample, np.where(obs.v >= min_pace, np.minimum(state.walking + dt, pace_freshness + dt),
+                                             0.0), state.walking)
+    walks_now = (walking > 0.0) & (walking + _EPS >= pace_freshness)
+
+    # behavioural hysteresis (6.9)-(6.10): q jumps on |e_theta|; when it drops to 0
+    # the robot window is aborted (tau_R+ = (1 - q) tau_R, p+ = (1 - q) p)
+    q = hysteresis(state.q, np.abs(e), theta_q1, theta_q2)
+    dropped = (state.q > 0.5) & (q < 0.5)
+    p, tau_u, tau_r, t_u, h = state.p, state.tau_u, state.tau_r, state.t_u, state.h
+    v_hat, om_hat, estimated = state.v_hat, state.omega_hat, state.estimated
+    if time_windows > 0.5:
+        aborted = dropped & (p > 0.5)
+        p = np.where(dropped, 0.0, p)
+        tau_r = np.where(dropped, 0.0, tau_r)
+        user_mode = p < 0.5
+        # end of a user window (6.5): estimate, then p+ = min(q, 1 - p) = q, h+
+        closes = user_mode & (tau_u + dt > t_u + _EPS)
+        measured = closes & (count > 0)  # this window measured the user: a fresh estimate
+        v_hat, om_hat, estimated, h = _take_estimate(measured, closes, run_v, run_om, v_hat, om_hat, estimated, h,
+                                                     curvature, obs.omega, b, omega_threshold)
+        # no pace to simulate (a standing, stopping or starting user, or no sample of the
+        # user in this window): the next user window begins
+        takes_over = measured & walks_now & (v_hat >= min_pace)
+        p = np.where(closes, np.where(takes_over, q, 0.0), p)
+        tau_u = np.where(closes, 0.0, tau_u)
+        count = np.where(closes, 0.0, count)
+        # end of a robot window (6.8)
+        ends = ~user_mode & (tau_r + dt > robot_window + _EPS)
+        p = np.where(ends, 0.0, p)
+        tau_r = np.where(ends, 0.0, tau_r)
+        # a new user window starts: T_U by (6.12) from the latest estimates
+        starts = (closes & (p < 0.5)) | ends | aborted
+        t_u = np.where(starts, _user_window(v_hat, om_hat, adaptive_user_window, a1, a2, a3, user_window_max), t_u)
+        # timers (6.4), (6.7): this step counts in the mode it is spent in
+        tau_u = np.where(p < 0.5, tau_u + dt, tau_u)
+        tau_r = np.where(p < 0.5, tau_r, tau_r + dt)
+    else:
+        # (6.3) alone: the robot acts whenever q = 1, at the pace measured while the
+        # user was last in control
+        p = np.ones_like(q)
+        # (a pace measured over at least one filter time constant, and a walking one)
+        settled = count * dt >= speed_filter
+        entering = (q > 0.5) & user_sample & settled & walks_now & (run_v >= min_pace)
+        v_hat, om_hat, estimated, h = _take_estimate(entering, entering, run_v, run_om, v_hat, om_hat, estimated, h,
+                                                     curvature, obs.omega, b, omega_threshold)
+        count = np.where(entering, 0.0, count)
+        # the robot keeps control from an entry until q drops; otherwise the user has it
+        p = np.where(entering | ((state.motors > 0.5) & (q > 0.5)), 1.0, 0.0)
+
+    # (6.11); the robot cannot simulate passivity before it has measured the user's pace
+    robot = (p > 0.5) & (q > 0.5) & (estimated > 0.5)
+    if valid is not None:  # an invalid observation releases the motors
+        robot &= valid
+    v_star = forward_velocity(v_hat, curvature, h, alpha, b)
+    omega_star = curvature * v_star
+    v_cmd = np.where(robot, v_star, 0.0)
+    om_cmd = np.where(robot, omega_star, 0.0)
+    ref_r, ref_l = unicycle_to_wheels(v_cmd, om_cmd, wheel_radius, b)
+    if inner_wheel_forward > 0.5:  # the pivot's inner wheel at 0, not at -1e-16 (round-off)
+        ref_r, ref_l = np.maximum(ref_r, 0.0), np.maximum(ref_l, 0.0)
+    authority = robot.astype(float)
+
+    # the dynamic frame moves with the walker's measured speed, (6.2) (advance_abscissa)
+    s_next = np.minimum(np.maximum(state.s + np.where(finite, obs.v * xi_dot, 0.0) * dt, 0.0), length)
+    s_next = np.where(np.isfinite(s_next), s_next, state.s)
+    frame = tuple(frame_signals(state.s, f).values())
+    if not finite.all():
+        frame = tuple(np.where(finite, a, 0.0) for a in frame)
+    return (s_next, q, p, h, tau_u, tau_r, t_u, v_hat, om_hat, estimated, run_v, run_om, count, authority, walking,
+            om_cmd, ref_r, ref_l, *frame, v_star, omega_star, curvature)
+
+
+@jitable
+def _maximum(a: float, b: float) -> float:
+    """``np.maximum`` of two floats (a NaN wins)."""
+    return a if (a > b or a != a) else b
+
+
+@jitable
+def _minimum(a: float, b: float) -> float:
+    """``np.minimum`` of two floats (a NaN wins)."""
+    return a if (a < b or a != a) else b
+
+
+@jitable
+def _projection(omega: float, curvature: float, v_hat: float, axle_length: float, omega_threshold: float) -> float:
+    """``h`` of (6.5) for one walker: :func:`projection_selected` with the ``omega*`` of
+    :func:`projected_velocity`."""
+    omega_star = curvature * (_maximum(v_hat, 0.0) / (1.0 + 0.5 * axle_length * abs(curvature)))
+    return 1.0 if abs(omega - omega_star) <= omega_threshold else 0.0
+
+
+@jitable
+def _window(v_hat: float, omega_hat: float, adaptive: float, a1: float, a2: float, a3: float,
+            user_window_max: float) -> float:
+    """:func:`user_window` (6.12) for one walker."""
+    if not adaptive > 0.5:
+        return user_window_max
+    den = a2 * abs(v_hat) + a3 * abs(omega_hat)
+    return _minimum(a1 / den if den > 0.0 else math.inf, user_window_max)
+
+
+def _passivity_example() -> tuple[object, ...]:
+    s, table, last, _ = sampled._evaluate_example()
+    n = 4
+    one, z = np.ones(n), np.zeros(n)
+    state = (np.array([0.1, 0.5, 1.0, 1.9]), np.array([0.0, 1.0, 1.0, 0.0]), np.array([0.0, 1.0, 0.0, 0.0]), one,
+             np.array([0.5, 0.0, 3.999, 0.2]), np.array([0.0, 1.995, 0.0, 0.0]), np.full(n, 4.0),
+             np.array([0.0, 0.8, 0.9, 0.0]), z, np.array([0.0, 1.0, 1.0, 0.0]), np.full(n, 0.8), z,
+             np.array([0.0, 10.0, 100.0, 3.0]), np.array([1.0, 1.0, 0.0, 0.0]), np.array([0.0, 0.05, 0.05, 0.0]))
+    obs = (np.array([0.2, 1.0, 1.0, np.nan]), np.array([0.1, -0.3, 0.4, 0.0]), np.array([0.2, 3.0, 0.4, 0.0]),
+           np.array([0.5, 1.0, 0.9, 1.0]), np.array([0.1, 0.0, 0.05, 0.0]), np.array([0.0, 1.0, 0.0, np.nan]))
+    return (s, table, last, 2.0, *state, *obs, 1.0, *passivity_constants(PassivityParams(), 0.56, 0.15), 0.007)
+
+
+def passivity_constants(params: PassivityParams, axle_length: float, wheel_radius: float,
+                        approach_gain: float | None = None) -> tuple[float, ...]:
+    """The parameter arguments of :data:`passivity_step`, in order (floats; the booleans as
+    1 or 0; ``approach_gain`` defaults to ``params.approach_gain``)."""
+    p = params
+    k = p.approach_gain if approach_gain is None else approach_gain
+    return (p.alpha, p.omega_threshold, p.theta_q1, p.theta_q2, p.robot_window, p.user_window_max,
+            float(p.adaptive_user_window), p.a1, p.a2, p.a3, p.kappa, p.kappa_x, float(k), p.speed_filter,
+            float(p.inner_wheel_forward), p.min_pace, float(p.time_windows), p.pace_freshness, float(axle_length),
+            float(wheel_radius))
+
+
+@kernel("control.passivity_step", passivity_step_reference, example=_passivity_example, parallel=True, batch_arg=4)
+def passivity_step(s_samples: FloatArray, table: FloatArray, last: int, length: float, s: FloatArray,
+                   q: FloatArray, p: FloatArray, h: FloatArray, tau_u: FloatArray, tau_r: FloatArray,
+                   t_u: FloatArray, v_hat: FloatArray, omega_hat: FloatArray, estimated: FloatArray,
+                   run_v: FloatArray, run_omega: FloatArray, count: FloatArray, motors: FloatArray,
+                   walking: FloatArray, x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatArray,
+                   omega: FloatArray, actuated: FloatArray, has_actuated: float, alpha: float,
+                   omega_threshold: float, theta_q1: float, theta_q2: float, robot_window: float,
+                   user_window_max: float, adaptive_user_window: float, a1: float, a2: float, a3: float,
+                   kappa: float, kappa_x: float, k: float, speed_filter: float, inner_wheel_forward: float,
+                   min_pace: float, time_windows: float, pace_freshness: float, axle_length: float,
+                   wheel_radius: float, dt: float) -> FloatArray:
+    n = len(s)
+    out = np.empty((26, n))  # the rows STEP_ROWS
+    gain0 = 1.0 - math.exp(-dt / speed_filter)
+    c_max = 2.0 / axle_length
+    for j in prange(n):
+        # sanitize: an invalid pose or speed is zeroed (and releases the walker); omega alone
+        xj, yj, thj, vj = x[j], y[j], theta[j], v[j]
+        ok = observation_ok(xj, yj, thj, vj)
+        omj = omega[j] if abs(omega[j]) <= MAX_ANGULAR_SPEED else 0.0
+        if not ok:
+            xj, yj, thj, vj = 0.0, 0.0, 0.0, 0.0
+        l_x, l_y, tt, c, _d, dd, e_frame, _dc, _d2 = frame_point(s_samples, table, last, s[j], xj, yj, thj, k)
+        xi_dot = math.cos(tt) + kappa_x * l_x
+        lateral = -c * xi_dot * l_x + 1.0 * math.sin(tt)
+        raw = c * xi_dot + dd * lateral - kappa * e_frame
+        finite = math.isfinite(raw) and math.isfinite(e_frame) and math.isfinite(xi_dot)
+        valid = ok and finite
+        e = e_frame if finite else 0.0
+        curvature = raw if finite else 0.0
+        if inner_wheel_forward > 0.5:
+            curvature = min(max(curvature, -c_max), c_max)
+
+        # the user's pace and whether the user walks now
+        if has_actuated > 0.5:
+            mot = actuated[j] if math.isfinite(actuated[j]) else 1.0
+        else:
+            mot = motors[j]
+        user_sample = mot < 0.5
+        cnt = count[j]
+        gain = gain0 if cnt > 0.0 else 1.0
+        rv = run_v[j]
+        rom = run_omega[j]
+        wk = walking[j]
+        if user_sample:
+            rv = rv + gain * (vj - rv)
+            rom = rom + gain * (omj - rom)
+            cnt = cnt + 1.0
+            wk = _minimum(wk + dt, pace_freshness + dt) if vj >= min_pace else 0.0
+        else:
+            cnt = cnt + 0.0
+        walks_now = wk > 0.0 and wk + _EPS >= pace_freshness
+
+        # behavioural hysteresis (6.9)-(6.10)
+        q0 = q[j]
+        ae = abs(e)
+        if q0 < 0.5 and ae >= theta_q2:
+            qn = 1.0
+        elif q0 > 0.5 and ae <= theta_q1:
+            qn = 0.0
+        else:
+            qn = q0
+        dropped = q0 > 0.5 and qn < 0.5
+        pj, tu, tr, tuw, hj = p[j], tau_u[j], tau_r[j], t_u[j], h[j]
+        vh, oh, est = v_hat[j], omega_hat[j], estimated[j]
+        if time_windows > 0.5:
+            aborted = dropped and pj > 0.5
+            if dropped:
+                pj = 0.0
+                tr = 0.0
+            user_mode = pj < 0.5
+            closes = user_mode and tu + dt > tuw + _EPS  # (6.5)
+            measured = closes and cnt > 0.0
+            if measured:
+                vh = _maximum(rv, 0.0)
+                oh = rom
+                est = 1.0
+            if closes:
+                hj = _projection(omj, curvature, vh, axle_length, omega_threshold)
+                pj = qn if (measured and walks_now and vh >= min_pace) else 0.0
+                tu = 0.0
+                cnt = 0.0
+            ends = (not user_mode) and tr + dt > robot_window + _EPS  # (6.8)
+            if ends:
+                pj = 0.0
+                tr = 0.0
+            if (closes and pj < 0.5) or ends or aborted:  # (6.12)
+                tuw = _window(vh, oh, adaptive_user_window, a1, a2, a3, user_window_max)
+            if pj < 0.5:  # (6.4), (6.7)
+                tu = tu + dt
+            else:
+                tr = tr + dt
+        else:
+            entering = (qn > 0.5 and user_sample and cnt * dt >= speed_filter and walks_now
+                        and rv >= min_pace)
+            if entering:
+                vh = _maximum(rv, 0.0)
+                oh = rom
+                est = 1.0
+                hj = _projection(omj, curvature, vh, axle_length, omega_threshold)
+                cnt = 0.0
+            pj = 1.0 if (entering or (motors[j] > 0.5 and qn > 0.5)) else 0.0
+
+        # (6.11) and the command (6.1)/(6.6)
+        robot = pj > 0.5 and qn > 0.5 and est > 0.5 and valid
+        v_pos = _maximum(vh, 0.0)
+        projected = v_pos / (1.0 + 0.5 * axle_length * abs(curvature))
+        v_star = projected if hj > 0.5 else _minimum(alpha * v_pos, projected)
+        omega_star = curvature * v_star
+        v_cmd = v_star if robot else 0.0
+        om_cmd = omega_star if robot else 0.0
+        half = 0.5 * axle_length * om_cmd
+        ref_r = (v_cmd + half) / wheel_radius
+        ref_l = (v_cmd - half) / wheel_radius
+        if inner_wheel_forward > 0.5:
+            ref_r = _maximum(ref_r, 0.0)
+            ref_l = _maximum(ref_l, 0.0)
+        s_dot = vj * xi_dot if finite else 0.0
+        s_next = min(max(s[j] + s_dot * dt, 0.0), length)
+
+        out[0, j] = s_next if math.isfinite(s_next) else s[j]
+        out[1, j] = qn
+        out[2, j] = pj
+        out[3, j] = hj
+        out[4, j] = tu
+        out[5, j] = tr
+        out[6, j] = tuw
+        out[7, j] = vh
+        out[8, j] = oh
+        out[9, j] = est
+        out[10, j] = rv
+        out[11, j] = rom
+        out[12, j] = cnt
+        out[13, j] = 1.0 if robot else 0.0
+        out[14, j] = wk
+        out[15, j] = om_cmd
+        out[16, j] = ref_r
+        out[17, j] = ref_l
+        if finite:
+            out[18, j] = s[j]
+            out[19, j] = l_x
+            out[20, j] = l_y
+            out[21, j] = tt
+            out[22, j] = e_frame
+        else:
+            out[18, j] = 0.0
+            out[19, j] = 0.0
+            out[20, j] = 0.0
+            out[21, j] = 0.0
+            out[22, j] = 0.0
+        out[23, j] = v_star
+        out[24, j] = omega_star
+        out[25, j] = curvature
+    return out
+
+
 class SimulatedPassivity(ControllerBase):
     """Strategy ``"simulated_passivity"``: the hybrid controller (6.4)-(6.12) on a
     differential-drive walker with velocity-controlled rear motors.
 
     The command holds the robot's authority (1 when ``p = q = 1``), ``omega*`` and the
     wheel speed references ``"motor_right"``/``"motor_left"`` [rad/s] of ``(v*, omega*)``.
+    Each step is the kernel :data:`passivity_step` (:mod:`sharewalk.kernels`), whose numpy
+    reference is :func:`passivity_step_reference`.
     """
 
     actuators = ("motor_right", "motor_left")
@@ -242,19 +621,6 @@ class SimulatedPassivity(ControllerBase):
     def plot_thresholds(self) -> dict[str, float]:
         return {"theta_q1": self.params.theta_q1, "theta_q2": self.params.theta_q2}
 
-    def _take_estimate(self, take: NDArray[np.bool_], jump: NDArray[np.bool_], run_v: FloatArray,
-                       run_om: FloatArray, v_hat: FloatArray, om_hat: FloatArray, estimated: FloatArray,
-                       h: FloatArray, curvature: FloatArray, omega: FloatArray):
-        """The jump that may open a robot window: the running estimate becomes ``v_hat``,
-        ``omega_hat`` where ``take``, and ``h`` of (6.5) is set where ``jump``, comparing the
-        measured ``omega`` with the projection's ``omega*``."""
-        v_hat = np.where(take, np.maximum(run_v, 0.0), v_hat)
-        om_hat = np.where(take, run_om, om_hat)
-        estimated = np.where(take, 1.0, estimated)
-        omega_star = curvature * projected_velocity(v_hat, curvature, self.axle_length)
-        h = np.where(jump, projection_selected(omega, omega_star, self.params.omega_threshold), h)
-        return v_hat, om_hat, estimated, h
-
     def init(self, batch: int, observation: Observation | None = None) -> PassivityState:
         z = np.zeros(batch)
         p0 = z if self.params.time_windows else np.ones(batch)
@@ -263,106 +629,19 @@ class SimulatedPassivity(ControllerBase):
                               z, z, z, z, z, z, np.ones(batch), z.copy())
 
     def step(self, state: PassivityState, obs: Observation, dt: float) -> tuple[PassivityState, Command]:
-        prm = self.params
-        obs, valid = sanitize(obs)
-        with np.errstate(over="ignore", invalid="ignore"):  # a pose far off the map overflows
-            a = attitude_terms(self.path, state.s, obs, self.approach, prm.kappa_x)
-            e = a.frame.e_theta
-            raw = a.gamma - prm.kappa * e  # (6.2): omega* = v curvature
-        finite = np.isfinite(raw) & np.isfinite(e) & np.isfinite(a.xi_dot)
-        if not finite.all():  # such a walker is released, as for an invalid observation
-            valid = finite if valid is None else valid & finite
-            e = np.where(finite, e, 0.0)
-        b = self.axle_length
-        curvature = np.where(finite, raw, 0.0)
-        if prm.inner_wheel_forward:  # at most a pivot about the inner wheel (|c| = 2 / b)
-            curvature = np.clip(curvature, -2.0 / b, 2.0 / b)
-
-        # the user's pace: an exponential moving average of the encoder velocities over the
-        # samples of the current user window (measured while the motors were off)
-        # (the walker reports whether its motors drove the last step; else the last command)
-        motors = state.motors if obs.actuated is None else np.where(np.isfinite(obs.actuated), obs.actuated, 1.0)
-        user_sample = motors < 0.5
-        gain = np.where(state.count > 0, 1.0 - math.exp(-dt / prm.speed_filter), 1.0)
-        run_v = np.where(user_sample, state.run_v + gain * (obs.v - state.run_v), state.run_v)
-        run_om = np.where(user_sample, state.run_omega + gain * (obs.omega - state.run_omega), state.run_omega)
-        count = state.count + user_sample
-        # is the user walking now? The filtered pace remembers a walking pace for a few
-        # filter time constants after a stop, so the hand-over also needs the latest
-        # user-in-control samples themselves at a walking speed (samples driven by the
-        # motors say nothing about the user and leave this unchanged)
-        walking = np.where(user_sample, np.where(obs.v >= prm.min_pace,
-                                                 np.minimum(state.walking + dt, prm.pace_freshness + dt), 0.0),
-                           state.walking)
-        walks_now = (walking > 0.0) & (walking + _EPS >= prm.pace_freshness)
-
-        # behavioural hysteresis (6.9)-(6.10): q jumps on |e_theta|; when it drops to 0
-        # the robot window is aborted (tau_R+ = (1 - q) tau_R, p+ = (1 - q) p)
-        q = hysteresis(state.q, np.abs(e), prm.theta_q1, prm.theta_q2)
-        dropped = (state.q > 0.5) & (q < 0.5)
-        p, tau_u, tau_r, t_u, h = state.p, state.tau_u, state.tau_r, state.t_u, state.h
-        v_hat, om_hat, estimated = state.v_hat, state.omega_hat, state.estimated
-        if prm.time_windows:
-            aborted = dropped & (p > 0.5)
-            p = np.where(dropped, 0.0, p)
-            tau_r = np.where(dropped, 0.0, tau_r)
-            user_mode = p < 0.5
-            # end of a user window (6.5): estimate, then p+ = min(q, 1 - p) = q, h+
-            closes = user_mode & (tau_u + dt > t_u + _EPS)
-            measured = closes & (count > 0)  # this window measured the user: a fresh estimate
-            v_hat, om_hat, estimated, h = self._take_estimate(measured, closes, run_v, run_om, v_hat,
-                                                              om_hat, estimated, h, curvature, obs.omega)
-            # no pace to simulate (a standing, stopping or starting user, or no sample of the
-            # user in this window): the next user window begins
-            takes_over = measured & walks_now & (v_hat >= prm.min_pace)
-            p = np.where(closes, np.where(takes_over, q, 0.0), p)
-            tau_u = np.where(closes, 0.0, tau_u)
-            count = np.where(closes, 0.0, count)
-            # end of a robot window (6.8)
-            ends = ~user_mode & (tau_r + dt > prm.robot_window + _EPS)
-            p = np.where(ends, 0.0, p)
-            tau_r = np.where(ends, 0.0, tau_r)
-            # a new user window starts: T_U by (6.12) from the latest estimates
-            starts = (closes & (p < 0.5)) | ends | aborted
-            t_u = np.where(starts, user_window(prm, v_hat, om_hat), t_u)
-            # timers (6.4), (6.7): this step counts in the mode it is spent in
-            tau_u = np.where(p < 0.5, tau_u + dt, tau_u)
-            tau_r = np.where(p < 0.5, tau_r, tau_r + dt)
-        else:
-            # (6.3) alone: the robot acts whenever q = 1, at the pace measured while the
-            # user was last in control
-            p = np.ones_like(q)
-            # (a pace measured over at least one filter time constant, and a walking one)
-            settled = count * dt >= prm.speed_filter
-            entering = (q > 0.5) & user_sample & settled & walks_now & (run_v >= prm.min_pace)
-            v_hat, om_hat, estimated, h = self._take_estimate(entering, entering, run_v, run_om, v_hat, om_hat,
-                                                              estimated, h, curvature, obs.omega)
-            count = np.where(entering, 0.0, count)
-            # the robot keeps control from an entry until q drops; otherwise the user has it
-            p = np.where(entering | ((state.motors > 0.5) & (q > 0.5)), 1.0, 0.0)
-
-        # (6.11); the robot cannot simulate passivity before it has measured the user's pace
-        robot = (p > 0.5) & (q > 0.5) & (estimated > 0.5)
-        if valid is not None:  # an invalid observation releases the motors
-            robot &= valid
-        v_star = forward_velocity(v_hat, curvature, h, prm.alpha, b)
-        omega_star = curvature * v_star
-        v_cmd = np.where(robot, v_star, 0.0)
-        om_cmd = np.where(robot, omega_star, 0.0)
-        ref_r, ref_l = unicycle_to_wheels(v_cmd, om_cmd, self.wheel_radius, b)
-        if prm.inner_wheel_forward:  # the pivot's inner wheel at 0, not at -1e-16 (round-off)
-            ref_r, ref_l = np.maximum(ref_r, 0.0), np.maximum(ref_l, 0.0)
-        authority = robot.astype(float)
-
-        # the dynamic frame moves with the walker's measured speed, (6.2)
-        s_next = advance_abscissa(self.path, state.s, np.where(finite, obs.v * a.xi_dot, 0.0), dt)
-        signals = frame_signals(state.s, a.frame)
-        if not finite.all():
-            signals = {k: np.where(finite, v, 0.0) for k, v in signals.items()}
-        signals.update(q=q, p=p, h=h, tau_u=tau_u, tau_r=tau_r, t_u=t_u, v_hat=v_hat, omega_hat=om_hat,
-                       estimated=estimated, v_star=v_star, omega_star=omega_star, curvature=curvature,
-                       walking=walking)
-        new = PassivityState(s_next, q, p, h, tau_u, tau_r, t_u, v_hat, om_hat, estimated, run_v, run_om,
-                             count, authority, walking)
+        s_samples, table, last, length, _ = self.path.arrays
+        actuated = obs.actuated
+        arrays = as_batch(*state, obs.x, obs.y, obs.theta, obs.v, obs.omega,
+                          state.motors if actuated is None else actuated)
+        (s_next, q, p, h, tau_u, tau_r, t_u, v_hat, om_hat, estimated, run_v, run_om, count, authority, walking,
+         om_cmd, ref_r, ref_l, s, l_x, l_y, theta_tilde, e_theta, v_star, omega_star, curvature) = passivity_step(
+            s_samples, table, last, length, *arrays, 0.0 if actuated is None else 1.0,
+            *passivity_constants(self.params, self.axle_length, self.wheel_radius, self.approach.k), float(dt))
+        signals = {"s": s, "l_x": l_x, "l_y": l_y, "theta_tilde": theta_tilde, "e_theta": e_theta, "q": q, "p": p,
+                   "h": h, "tau_u": tau_u, "tau_r": tau_r, "t_u": t_u, "v_hat": v_hat, "omega_hat": om_hat,
+                   "estimated": estimated, "v_star": v_star, "omega_star": omega_star, "curvature": curvature,
+                   "walking": walking}
+        new = PassivityState(s_next, q, p, h, tau_u, tau_r, t_u, v_hat, om_hat, estimated, run_v, run_om, count,
+                             authority, walking)
         return new, Command(authority=authority, omega=om_cmd, actuators={"motor_right": ref_r, "motor_left": ref_l},
                             signals=signals)

@@ -18,12 +18,20 @@ either in *velocity-tracking* mode (``phi_dot = u_v``, the robot is stiff) or in
   spring-damper of the compliant mode.
 * :func:`lyapunov_v` (7.20) and :func:`stiffness_mode` (7.19): the hybrid switch.
 
+Each also exists for one walker on floats (``*_point``: :func:`steering_reference_point`,
+:func:`eta_point`, :func:`lyapunov_point`, :func:`steering_rate_point`,
+:func:`cycloidal_gain_point`, :func:`steering_torque_point`, :func:`stiffness_mode_point`),
+the same arithmetic in the same order, marked :func:`~sharewalk.kernels.jitable` for the
+compiled step of :mod:`sharewalk.control.stiffness` (tested equal to these numpy laws in
+``tests/control/test_strategy_kernels.py``).
+
 The controllers built on them are in :mod:`sharewalk.control.stiffness` (chapter 7) and
 :mod:`sharewalk.control.steering_experiments` (§7.6.1).
 """
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -31,6 +39,8 @@ from numpy.typing import ArrayLike, NDArray
 
 from ..geometry.angles import wrap_angle
 from ..geometry.frenet import dynamic_frame_rates, frame_velocity, frame_velocity_rate, lateral_rate
+from ..geometry.sampled import wrap
+from ..kernels import jitable
 from .approach import TanhApproach
 from .hybrid import hysteresis
 from .laws import gamma_term
@@ -40,6 +50,8 @@ FloatArray = NDArray[np.float64]
 __all__ = [
     "ETA_COS_FLOOR", "U_V_LAWS", "UNDECIDED", "SteeringReference", "approach_terms", "cycloidal_gain", "eta_term",
     "frame_velocity", "lyapunov_v", "steering_rate", "steering_reference", "steering_torque", "stiffness_mode",
+    "cycloidal_gain_point", "eta_point", "lyapunov_point", "steering_rate_point", "steering_reference_point",
+    "steering_torque_point", "stiffness_mode_point",
 ]
 
 #: u_v laws: (7.10) compensates ``v eta`` always, (7.13) only when it destabilises, (7.14) never.
@@ -184,3 +196,92 @@ def stiffness_mode(q: FloatArray, V: FloatArray, v_in: float, v_out: float) -> F
     v_in`` (the flow set C_1) and in 0 otherwise (C_0), without a jump at that step.
     """
     return np.where(q < 0.0, np.where(V >= v_in, 1.0, 0.0), hysteresis(q, V, v_in, v_out))
+
+
+# ---------------------------------------------------------------- one walker, on floats
+@jitable
+def steering_reference_point(l_x: float, l_y: float, theta_tilde: float, phi: float, v: float, c: float, dc: float,
+                             delta: float, ddelta: float, d2delta: float, kappa_x: float, kappa_theta: float,
+                             front_distance: float) -> tuple[float, float, float, float, float, float, float]:
+    """:func:`steering_reference` for one walker: the fields of :class:`SteeringReference`
+    as a tuple of floats (the same operations in the same order)."""
+    d = front_distance
+    cos_t = math.cos(theta_tilde)
+    sin_t = math.sin(theta_tilde)
+    xi_dot = cos_t + kappa_x * l_x  # (4.7)
+    s_dot = v * xi_dot
+    l_x_dot = -s_dot * (1.0 - c * l_y) + v * cos_t  # (2.10) with omega = v tan(phi) / d
+    theta_dot = v * math.tan(phi) / d - c * s_dot
+    lateral = -c * xi_dot * l_x + 1.0 * sin_t
+    l_y_dot = v * lateral
+    xi_ddot = -sin_t * theta_dot + kappa_x * l_x_dot
+    gamma = c * xi_dot + ddelta * lateral
+    lateral_dot = cos_t * theta_dot - dc * s_dot * xi_dot * l_x - c * xi_ddot * l_x - c * xi_dot * l_x_dot
+    gamma_dot = dc * s_dot * xi_dot + c * xi_ddot + d2delta * l_y_dot * lateral + ddelta * lateral_dot
+    e_theta = wrap(theta_tilde - delta)
+    e_theta_dot = theta_dot - ddelta * l_y_dot
+    curvature = gamma - kappa_theta * e_theta
+    w = d * curvature
+    inv = 1.0 / math.hypot(1.0, w)
+    return (xi_dot, xi_ddot, gamma, e_theta, curvature, math.atan(w),
+            d * (gamma_dot - kappa_theta * e_theta_dot) * inv * inv)
+
+
+@jitable
+def eta_point(e_theta: float, e_phi: float, phi: float, phi_d: float, front_distance: float) -> float:
+    """:func:`eta_term` for one walker."""
+    cc = math.cos(phi) * math.cos(phi_d)
+    if cc < 0.0:
+        cc = -ETA_COS_FLOOR if cc > -ETA_COS_FLOOR else cc
+    else:
+        cc = ETA_COS_FLOOR if cc < ETA_COS_FLOOR else cc  # a NaN stays NaN, as in np.maximum
+    return 4.0 * e_theta * math.cos(0.5 * e_phi) / (front_distance * cc)
+
+
+@jitable
+def lyapunov_point(e_theta: float, e_phi: float) -> float:
+    """:func:`lyapunov_v` for one walker."""
+    return 0.5 * e_theta * e_theta + 1.0 - math.cos(0.5 * e_phi)
+
+
+@jitable
+def steering_rate_point(law: float, phi_d_dot: float, e_phi: float, e_theta: float, eta: float, v: float,
+                        kappa_phi: float, kappa_theta: float, m_phi: float) -> float:
+    """:func:`steering_rate` for one walker, the law as its index in :data:`U_V_LAWS` (0
+    ``"full"``, 1 ``"guarded"``, 2 ``"simple"``)."""
+    sin_half = math.sin(0.5 * e_phi)
+    base = phi_d_dot - kappa_phi * sin_half
+    if law == 2.0:
+        return base
+    if law == 0.0:
+        return base - v * eta
+    destabilising = 0.5 * eta * sin_half - (kappa_theta / m_phi) * e_theta * e_theta > 0.0
+    return base - (v * eta if destabilising else 0.0)
+
+
+@jitable
+def cycloidal_gain_point(e_theta: float, theta_max: float, gain_max: float) -> float:
+    """:func:`cycloidal_gain` for one walker."""
+    r = abs(e_theta) / theta_max
+    r = r if (r < 1.0 or r != r) else 1.0  # np.minimum: a NaN stays NaN
+    g = r - math.sin(2.0 * math.pi * r) / (2.0 * math.pi)
+    return gain_max * min(max(g, 0.0), 1.0)
+
+
+@jitable
+def steering_torque_point(phi: float, phi_rate: float, phi_d: float, phi_d_dot: float, kappa_p: float,
+                          kappa_v: float) -> float:
+    """:func:`steering_torque` for one walker."""
+    return -kappa_p * (phi - phi_d) - kappa_v * (phi_rate - phi_d_dot)
+
+
+@jitable
+def stiffness_mode_point(q: float, V: float, v_in: float, v_out: float) -> float:
+    """:func:`stiffness_mode` for one walker."""
+    if q < 0.0:
+        return 1.0 if V >= v_in else 0.0
+    if q < 0.5 and V >= v_out:
+        return 1.0
+    if q > 0.5 and V <= v_in:
+        return 0.0
+    return q

@@ -16,6 +16,11 @@ The steering commands travel in ``Command.actuators``: ``steer_mode`` (1 velocit
 torque), ``steer_rate`` [rad/s] and ``steer_torque`` [N m]; the variable stiffness
 controllers add ``steer_current_limit`` [A] (the saturation of the torque-mode current,
 §7.6.2, which they only pass along to the motor model).
+
+One step of both is the kernel :data:`stiffness_step` (:mod:`sharewalk.kernels`): its
+numpy reference :func:`stiffness_step_reference` is the vectorized step on the laws of
+:mod:`~sharewalk.control.steering_laws`, and its compiled form one loop over the walkers
+on their scalar forms (``*_point``), a few microseconds per step for one walker.
 """
 
 from __future__ import annotations
@@ -29,13 +34,14 @@ import numpy as np
 from numpy.typing import NDArray
 
 from .._params import ParameterError, param, validate
-from ..geometry.frenet import advance_abscissa
+from ..geometry import sampled
 from ..geometry.path import Path
+from ..kernels import as_batch, kernel, prange
 from ..models.geometry import WalkerGeometry
 from ..models.motors import TORQUE_MODE_CURRENT_LIMIT
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
 from .base import Command, ControllerBase, Observation, sanitize, walker_geometry
-from .laws import FrameTerms, frame_signals, frame_terms, initial_abscissa
+from .laws import FrameTerms, frame_point, frame_signals, frame_terms_reference, initial_abscissa, observation_ok
 from .steering_laws import (
     ETA_COS_FLOOR,
     U_V_LAWS,
@@ -43,13 +49,20 @@ from .steering_laws import (
     SteeringReference,
     approach_terms,
     cycloidal_gain,
+    cycloidal_gain_point,
+    eta_point,
     eta_term,
     frame_velocity,
+    lyapunov_point,
     lyapunov_v,
     steering_rate,
+    steering_rate_point,
     steering_reference,
+    steering_reference_point,
     steering_torque,
+    steering_torque_point,
     stiffness_mode,
+    stiffness_mode_point,
 )
 
 FloatArray = NDArray[np.float64]
@@ -66,7 +79,9 @@ __all__ = [
     "ETA_COS_FLOOR", "STEERING_ACTUATORS", "U_V_LAWS", "UNDECIDED", "RigidSteering", "SteeringReference",
     "SteeringState", "StiffnessParams", "VariableStiffness", "approach_terms", "cycloidal_gain", "eta_term",
     "frame_reference", "frame_velocity", "lyapunov_v", "steering_rate", "steering_reference", "steering_torque",
-    "stiffness_mode",
+    "stiffness_mode", "cycloidal_gain_point", "eta_point", "lyapunov_point", "steering_rate_point",
+    "steering_reference_point", "steering_torque_point", "stiffness_mode_point", "stiffness_constants",
+    "stiffness_step", "stiffness_step_reference",
     "DEFAULT_POSITION_GAIN", "PositionSteering", "PositionSteeringParams",  # noqa: F822 (resolved by __getattr__)
     "SingularSteering", "SingularSteeringParams",  # noqa: F822
 ]
@@ -182,6 +197,143 @@ def _zero_where(ok: BoolArray, values: dict[str, FloatArray]) -> dict[str, Float
     return {k: np.where(ok, a, 0.0) for k, a in values.items()}
 
 
+# ---------------------------------------------------------------- the step: numpy reference and kernel
+#: Rows of the step's result (:func:`stiffness_step_reference`, :data:`stiffness_step`): the
+#: new state, the command, then the signals (``sig_s``, ``sig_q``: the logged ``s`` and ``q``).
+STEP_ROWS = ("s", "q", "steer_mode", "authority", "omega", "curvature", "steer_rate", "steer_torque", "sig_s", "l_x",
+             "l_y", "theta_tilde", "e_theta", "phi_d", "phi_d_dot", "e_phi", "V", "kappa_p", "kappa_v", "u_v",
+             "u_tau", "sig_q")
+
+
+def stiffness_step_reference(s_samples: FloatArray, table: FloatArray, last: int, length: float, s: FloatArray,
+                             q: FloatArray, x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatArray,
+                             phi: FloatArray, phi_rate: FloatArray, kappa_x: float, kappa_theta: float,
+                             kappa_phi: float, m_phi: float, u_v_law: float, kappa_p_max: float, kappa_v_max: float,
+                             stiffness_theta: float, v_in: float, v_out: float, rigid: float, k: float,
+                             front_distance: float, dt: float) -> tuple[FloatArray, ...]:
+    """One step of :class:`VariableStiffness` (``rigid`` = 1: :class:`RigidSteering`) in
+    numpy, the reference of the kernel :data:`stiffness_step`: the state ``(s, q)``, the
+    observation (``phi``, ``phi_rate``: 0 for a walker that reports none), the parameters
+    as floats (:func:`stiffness_constants`: ``u_v_law`` as its index in :data:`U_V_LAWS`,
+    ``k`` the approach gain) and ``dt``. Returns the rows :data:`STEP_ROWS`."""
+    d = front_distance
+    obs, ok, phi, phi_rate = _measure(Observation(0.0, x, y, theta, v, np.zeros_like(v), phi=phi, phi_rate=phi_rate))
+    f = FrameTerms(*frame_terms_reference(s_samples, table, last, s, obs.x, obs.y, obs.theta, k))
+    v = obs.v
+    with np.errstate(over="ignore", invalid="ignore"):
+        ref = steering_reference(f.l_x, f.l_y, f.theta_tilde, phi, v, f.curvature, f.curvature_rate, f.delta,
+                                 f.ddelta, f.d2delta, kappa_x=kappa_x, kappa_theta=kappa_theta, front_distance=d)
+        e_phi = phi - ref.phi_d
+        eta = eta_term(ref.e_theta, e_phi, phi, ref.phi_d, d)
+        V = lyapunov_v(ref.e_theta, e_phi)
+        u_v = steering_rate(U_V_LAWS[int(u_v_law)], ref.phi_d_dot, e_phi, ref.e_theta, eta, v, kappa_phi=kappa_phi,
+                            kappa_theta=kappa_theta, m_phi=m_phi)
+        kappa_p = cycloidal_gain(ref.e_theta, stiffness_theta, kappa_p_max)
+        kappa_v = cycloidal_gain(ref.e_theta, stiffness_theta, kappa_v_max)
+        u_tau = steering_torque(phi, phi_rate, ref.phi_d, ref.phi_d_dot, kappa_p, kappa_v)
+        omega = v * ref.curvature
+    ok = _all_finite(ok, [ref.phi_d, ref.phi_d_dot, ref.curvature, omega, V, u_v, u_tau])
+    q_next = q if rigid > 0.5 else stiffness_mode(q, V, v_in, v_out)
+    q_next = np.where(ok, q_next, q)  # no jump on an invalid step
+    mode = np.where(ok, q_next, 0.0)
+    authority = np.where(mode > 0.5, 1.0, kappa_p / kappa_p_max)
+    out = _zero_where(ok, {"authority": authority, "omega": omega, "curvature": ref.curvature, "steer_rate": u_v,
+                           "steer_torque": u_tau})
+    signals = frame_signals(s, f)
+    signals.update(_zero_where(ok, {"phi_d": ref.phi_d, "phi_d_dot": ref.phi_d_dot, "e_phi": e_phi, "V": V,
+                                    "kappa_p": kappa_p, "kappa_v": kappa_v, "u_v": u_v, "u_tau": u_tau}))
+    signals["q"] = mode
+    signals = _zero_where(_all_finite(np.ones_like(ok), list(signals.values())), signals)
+    s_next = np.minimum(np.maximum(s + v * ref.xi_dot * dt, 0.0), length)  # advance_abscissa
+    s_next = np.where(np.isfinite(s_next), s_next, s)
+    return (s_next, q_next, mode, *out.values(), *signals.values())
+
+
+def _stiffness_example() -> tuple[object, ...]:
+    s, table, last, _ = sampled._evaluate_example()
+    state = (np.array([0.1, 0.5, 1.0, 1.9]), np.array([UNDECIDED, 1.0, 0.0, 1.0]))
+    obs = (np.array([0.2, 1.0, 1.0, np.nan]), np.array([0.1, -0.3, 0.4, 0.0]), np.array([0.2, 3.0, 0.4, 0.0]),
+           np.array([0.5, 1.0, 0.9, 1.0]), np.array([0.05, -0.3, 0.2, 0.0]), np.array([0.0, 0.4, -0.1, 0.0]))
+    return (s, table, last, 2.0, *state, *obs, *stiffness_constants(StiffnessParams(), 0.6, False), 0.007)
+
+
+def stiffness_constants(params: StiffnessParams, front_distance: float, rigid: bool,
+                        approach_gain: float | None = None) -> tuple[float, ...]:
+    """The parameter arguments of :data:`stiffness_step`, in order (floats; ``rigid`` as 1
+    or 0; ``approach_gain`` defaults to ``params.approach_gain``)."""
+    p = params
+    k = p.approach_gain if approach_gain is None else approach_gain
+    return (p.kappa_x, p.kappa_theta, p.kappa_phi, p.m_phi, float(U_V_LAWS.index(p.u_v_law)), p.kappa_p_max,
+            p.kappa_v_max, p.stiffness_theta, p.v_in, p.v_out, 1.0 if rigid else 0.0, float(k), float(front_distance))
+
+
+@kernel("control.stiffness_step", stiffness_step_reference, example=_stiffness_example, parallel=True, batch_arg=4)
+def stiffness_step(s_samples: FloatArray, table: FloatArray, last: int, length: float, s: FloatArray, q: FloatArray,
+                   x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatArray, phi: FloatArray,
+                   phi_rate: FloatArray, kappa_x: float, kappa_theta: float, kappa_phi: float, m_phi: float,
+                   u_v_law: float, kappa_p_max: float, kappa_v_max: float, stiffness_theta: float, v_in: float,
+                   v_out: float, rigid: float, k: float, front_distance: float, dt: float) -> FloatArray:
+    n = len(s)
+    out = np.empty((22, n))  # the rows STEP_ROWS
+    d = front_distance
+    for j in prange(n):
+        # _measure: sanitize the pose and speed, and phi, phi_rate (a non-finite one invalidates)
+        xj, yj, thj, vj = x[j], y[j], theta[j], v[j]
+        ok = observation_ok(xj, yj, thj, vj)
+        if not ok:
+            xj, yj, thj, vj = 0.0, 0.0, 0.0, 0.0
+        phj = phi[j]
+        prj = phi_rate[j]
+        if not math.isfinite(phj):
+            ok = False
+            phj = 0.0
+        if not math.isfinite(prj):
+            ok = False
+            prj = 0.0
+        l_x, l_y, tt, c, delta, dd, e_frame, dc, d2 = frame_point(s_samples, table, last, s[j], xj, yj, thj, k)
+        xi_dot, _xi_ddot, _gamma, e_theta, curvature, phi_d, phi_d_dot = steering_reference_point(
+            l_x, l_y, tt, phj, vj, c, dc, delta, dd, d2, kappa_x, kappa_theta, d)
+        e_phi = phj - phi_d
+        eta = eta_point(e_theta, e_phi, phj, phi_d, d)
+        V = lyapunov_point(e_theta, e_phi)
+        u_v = steering_rate_point(u_v_law, phi_d_dot, e_phi, e_theta, eta, vj, kappa_phi, kappa_theta, m_phi)
+        kappa_p = cycloidal_gain_point(e_theta, stiffness_theta, kappa_p_max)
+        kappa_v = cycloidal_gain_point(e_theta, stiffness_theta, kappa_v_max)
+        u_tau = steering_torque_point(phj, prj, phi_d, phi_d_dot, kappa_p, kappa_v)
+        omega = vj * curvature
+        ok = (ok and math.isfinite(phi_d) and math.isfinite(phi_d_dot) and math.isfinite(curvature)
+              and math.isfinite(omega) and math.isfinite(V) and math.isfinite(u_v) and math.isfinite(u_tau))
+        q0 = q[j]
+        if ok:
+            qn = q0 if rigid > 0.5 else stiffness_mode_point(q0, V, v_in, v_out)
+            mode = qn
+            out[3, j] = 1.0 if mode > 0.5 else kappa_p / kappa_p_max
+            out[4, j] = omega
+            out[5, j] = curvature
+            out[6, j] = u_v
+            out[7, j] = u_tau
+        else:  # the passive command; no jump
+            qn = q0
+            mode = 0.0
+            phi_d = phi_d_dot = e_phi = V = kappa_p = kappa_v = u_v = u_tau = 0.0
+            out[3, j] = 0.0
+            out[4, j] = 0.0
+            out[5, j] = 0.0
+            out[6, j] = 0.0
+            out[7, j] = 0.0
+        s_next = min(max(s[j] + vj * xi_dot * dt, 0.0), length)
+        out[0, j] = s_next if math.isfinite(s_next) else s[j]
+        out[1, j] = qn
+        out[2, j] = mode
+        sig = (s[j], l_x, l_y, tt, e_frame, phi_d, phi_d_dot, e_phi, V, kappa_p, kappa_v, u_v, u_tau, mode)
+        logged = True
+        for m in range(14):
+            logged = logged and math.isfinite(sig[m])
+        for m in range(14):
+            out[8 + m, j] = sig[m] if logged else 0.0
+    return out
+
+
 class VariableStiffness(ControllerBase):
     """Hybrid variable stiffness steering (7.17)-(7.19), Theorem 9.
 
@@ -200,6 +352,8 @@ class VariableStiffness(ControllerBase):
     measured ``phi`` and ``phi_rate`` (0 if absent). A walker whose observation is not
     finite, or whose commands would not be, gets the passive command (torque mode, no
     torque, authority 0) and keeps its mode for the next step.
+
+    Each step is the kernel :data:`stiffness_step` (reference: :func:`stiffness_step_reference`).
     """
 
     actuators: tuple[str, ...] = (*STEERING_ACTUATORS, "steer_current_limit")
@@ -229,38 +383,24 @@ class VariableStiffness(ControllerBase):
 
     def step(self, state: SteeringState, obs: Observation, dt: float) -> tuple[SteeringState, Command]:
         p = self.params
-        d = self.front_distance
-        obs, ok, phi, phi_rate = _measure(obs)
-        f = frame_terms(self.path, state.s, obs, self.approach)
-        v = obs.v
-        with np.errstate(over="ignore", invalid="ignore"):
-            ref = frame_reference(f, phi, v, p, d)
-            e_phi = phi - ref.phi_d
-            eta = eta_term(ref.e_theta, e_phi, phi, ref.phi_d, d)
-            V = lyapunov_v(ref.e_theta, e_phi)
-            u_v = steering_rate(p.u_v_law, ref.phi_d_dot, e_phi, ref.e_theta, eta, v, kappa_phi=p.kappa_phi,
-                                kappa_theta=p.kappa_theta, m_phi=p.m_phi)
-            kappa_p = cycloidal_gain(ref.e_theta, p.stiffness_theta, p.kappa_p_max)
-            kappa_v = cycloidal_gain(ref.e_theta, p.stiffness_theta, p.kappa_v_max)
-            u_tau = steering_torque(phi, phi_rate, ref.phi_d, ref.phi_d_dot, kappa_p, kappa_v)
-            omega = v * ref.curvature
-        ok = _all_finite(ok, [ref.phi_d, ref.phi_d_dot, ref.curvature, omega, V, u_v, u_tau])
-        q = state.q if self.rigid else stiffness_mode(state.q, V, p.v_in, p.v_out)
-        q = np.where(ok, q, state.q)  # no jump on an invalid step
-        mode = np.where(ok, q, 0.0)
-        authority = np.where(mode > 0.5, 1.0, kappa_p / p.kappa_p_max)
-        out = _zero_where(ok, {"authority": authority, "omega": omega, "curvature": ref.curvature,
-                               "steer_rate": u_v, "steer_torque": u_tau})
-        signals = frame_signals(state.s, f)
-        signals.update(_zero_where(ok, {"phi_d": ref.phi_d, "phi_d_dot": ref.phi_d_dot, "e_phi": e_phi, "V": V,
-                                        "kappa_p": kappa_p, "kappa_v": kappa_v, "u_v": u_v, "u_tau": u_tau}))
-        signals["q"] = mode
-        signals = _zero_where(_all_finite(np.ones_like(ok), list(signals.values())), signals)
-        actuators = {"steer_mode": mode, "steer_rate": out["steer_rate"], "steer_torque": out["steer_torque"],
+        s_samples, table, last, length, _ = self.path.arrays
+        phi, phi_rate = obs.phi, obs.phi_rate
+        if phi is None or phi_rate is None:  # a walker without steering encoders: 0
+            zero = np.zeros(np.shape(obs.x))
+            phi = zero if phi is None else phi
+            phi_rate = zero if phi_rate is None else phi_rate
+        arrays = as_batch(state.s, state.q, obs.x, obs.y, obs.theta, obs.v, phi, phi_rate)
+        (s_next, q, mode, authority, omega, curvature, steer_rate, steer_torque, s, l_x, l_y, theta_tilde, e_theta,
+         phi_d, phi_d_dot, e_phi, V, kappa_p, kappa_v, u_v, u_tau, q_logged) = stiffness_step(
+            s_samples, table, last, length, *arrays,
+            *stiffness_constants(p, self.front_distance, self.rigid, self.approach.k), float(dt))
+        signals = {"s": s, "l_x": l_x, "l_y": l_y, "theta_tilde": theta_tilde, "e_theta": e_theta, "phi_d": phi_d,
+                   "phi_d_dot": phi_d_dot, "e_phi": e_phi, "V": V, "kappa_p": kappa_p, "kappa_v": kappa_v,
+                   "u_v": u_v, "u_tau": u_tau, "q": q_logged}
+        actuators = {"steer_mode": mode, "steer_rate": steer_rate, "steer_torque": steer_torque,
                      "steer_current_limit": np.full(mode.shape, p.current_limit)}
-        s_next = advance_abscissa(self.path, state.s, v * ref.xi_dot, dt)
-        command = Command(authority=out["authority"], omega=out["omega"], curvature=out["curvature"],
-                          actuators=actuators, signals=signals)
+        command = Command(authority=authority, omega=omega, curvature=curvature, actuators=actuators,
+                          signals=signals)
         return SteeringState(s_next, q), command
 
 
