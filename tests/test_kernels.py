@@ -209,3 +209,18 @@ def test_the_global_projection_kernel_on_random_paths(seed):
         ref = circle.project(cx + 0.01, cy)
     got = circle.project(cx + 0.01, cy)
     _close(tuple(got), tuple(ref))
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_tracking_from_a_projection_is_projecting_near_it(seed):
+    """Path.track reuses the previous projection's path point: exactly project_near's numbers."""
+    rng, path, _, s, px, py, _ = _path_cases(300 + seed, 257)
+    previous = path.project(px, py)
+    qx, qy = px + rng.normal(0, 0.02, 257), py + rng.normal(0, 0.02, 257)
+    for backend in ("numba", "numpy"):
+        with kernels.use(backend):
+            previous = path.project(px, py)
+            tracked = path.track(qx, qy, previous)
+            near = path.project_near(qx, qy, previous.s)
+        for a, b in zip(tracked, near, strict=True):
+            assert np.array_equal(a, b)

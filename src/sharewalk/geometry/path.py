@@ -439,6 +439,15 @@ class Path:
                                    *as_batch(x, y, s_guess), int(newton_steps))
         return Projection(*(a.reshape(shape) for a in out))
 
+    def track(self, x: ArrayLike, y: ArrayLike, previous: Projection, newton_steps: int = 2) -> Projection:
+        """:meth:`project_near` from a previous projection (of 1-D points), reusing its
+        path point: ``project_near(x, y, previous.s)`` with one path evaluation fewer, the
+        same numbers (the simulator's static frame, tracked at every step)."""
+        out = sampled.track(self._s, self._table, self._last, self.length, self.spacing,
+                            *as_batch(x, y, previous.s, previous.x_d, previous.y_d, previous.theta_d,
+                                      previous.curvature), int(newton_steps))
+        return Projection(*out)
+
     def refine(self, x: FloatArray, y: FloatArray, s: FloatArray, steps: int = 2) -> FloatArray:
         """Newton refinement of closest-point arc lengths ``s`` near a first guess."""
         for _ in range(steps):

@@ -153,6 +153,34 @@ def project_near_reference(s_samples: FloatArray, table: FloatArray, last: int, 
     return s, -ex * sn + ey * cs, lx, np.hypot(ex, ey), x, y, th, c
 
 
+def track_reference(s_samples: FloatArray, table: FloatArray, last: int, length: float, spacing: float,
+                    px: FloatArray, py: FloatArray, s: FloatArray, xd: FloatArray, yd: FloatArray, thd: FloatArray,
+                    cd: FloatArray, steps: int) -> tuple[FloatArray, ...]:
+    """:func:`project_near_reference` from a previous projection at ``s`` whose path point
+    ``(xd, yd, thd, cd)`` the compiled form reuses (the reference evaluates it again)."""
+    return project_near_reference(s_samples, table, last, length, spacing, px, py, s, steps)
+
+
+def _track_example() -> tuple[object, ...]:
+    args = _project_near_example()
+    s, table, last = args[:3]
+    xd, yd, thd, cd, _ = evaluate_reference(s, table, last, args[7])
+    return (*args[:8], xd, yd, thd, cd, args[8])
+
+
+@kernel("path.track", track_reference, example=_track_example, parallel=True, batch_arg=5)
+def track(s_samples: FloatArray, table: FloatArray, last: int, length: float, spacing: float, px: FloatArray,
+          py: FloatArray, s0: FloatArray, xd: FloatArray, yd: FloatArray, thd: FloatArray, cd: FloatArray,
+          steps: int) -> FloatArray:
+    n = len(px)
+    out = np.empty((8, n))  # the rows of project_near
+    for j in prange(n):
+        (out[0, j], out[1, j], out[2, j], out[3, j], out[4, j], out[5, j], out[6, j],
+         out[7, j]) = near_point_from(s_samples, table, last, length, spacing, px[j], py[j], s0[j], xd[j], yd[j],
+                                      thd[j], cd[j], steps)
+    return out
+
+
 def _project_near_example() -> tuple[object, ...]:
     s, table, last = _example_path()
     return s, table, last, 2.0, 0.02, np.array([0.5, 1.0]), np.array([0.3, -0.2]), np.array([0.4, 1.1]), 2
@@ -175,8 +203,19 @@ def near_point(s_samples: FloatArray, table: FloatArray, last: int, length: floa
                py: float, s: float, steps: int) -> tuple[float, float, float, float, float, float, float, float]:
     """:func:`project_near_reference` for one point: ``(s, l_y, l_x, distance, x_d, y_d,
     theta_d, c)`` after ``steps`` Newton steps from ``s``."""
-    for _ in range(steps):
-        x, y, th, c, _dk = point(s_samples, table, last, min(max(s, 0.0), length))
+    x, y, th, c, _dk = point(s_samples, table, last, min(max(s, 0.0), length))
+    return near_point_from(s_samples, table, last, length, spacing, px, py, s, x, y, th, c, steps)
+
+
+@jitable
+def near_point_from(s_samples: FloatArray, table: FloatArray, last: int, length: float, spacing: float, px: float,
+                    py: float, s: float, x: float, y: float, th: float, c: float,
+                    steps: int) -> tuple[float, float, float, float, float, float, float, float]:
+    """:func:`near_point` given the path point ``(x, y, th, c)`` at the clamped ``s`` (a
+    previous projection's: the same numbers, one path evaluation fewer)."""
+    for step_number in range(steps):
+        if step_number > 0:
+            x, y, th, c, _dk = point(s_samples, table, last, min(max(s, 0.0), length))
         cs = math.cos(th)
         sn = math.sin(th)
         ex = px - x

@@ -259,7 +259,7 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
         w.begin(batch, settings.steps // every + 1, every)
     report_every = max(1, settings.steps // 100)
 
-    s_static = path.project(state.x, state.y).s
+    proj = path.project(state.x, state.y)
     stop_at_end = settings.stop_at_path_end
     end_s = path.length - 1e-9
     active_f = active.astype(float)  # the "active" column, rebuilt when a walker stops
@@ -267,13 +267,12 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
         t = k * dt
         # the static frame, tracked continuously; a global search now and then lets it jump
         # to a truly closer branch of the path (never to an equally close one)
-        proj = path.project_near(state.x, state.y, s_static)
+        proj = path.track(state.x, state.y, proj)  # = path.project_near(state.x, state.y, proj.s)
         if k % settings.global_projection_every == 0:
             glob = path.project(state.x, state.y)
             jump = glob.distance < proj.distance - settings.JUMP_MARGIN
             if jump.any():
                 proj = type(proj)(*(np.where(jump, g, p) for g, p in zip(glob, proj, strict=True)))
-        s_static = proj.s
         theta_tilde, e_theta = monitor_errors(*as_batch(state.theta, proj.theta_d, proj.l_y), monitor.k)
         clearance = world.clearance(walker.geometry, state) if world is not None else None
         if stop_at_end:
@@ -364,7 +363,7 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
         if progress is not None and k % report_every == 0:
             progress(k / settings.steps)
     else:
-        proj = path.project_near(state.x, state.y, s_static)
+        proj = path.track(state.x, state.y, proj)
         if settings.stop_at_path_end:
             completed |= active & (proj.s >= path.length - 1e-9) & (proj.distance <= settings.goal_tolerance)
     if progress is not None:
