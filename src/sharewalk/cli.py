@@ -2,6 +2,12 @@
 
 Exit status: 0 on success, 2 on invalid input (the message names the file, the key path
 and what was expected), 1 on an internal error.
+
+With ``--json``, ``run`` and ``plan`` draw no figures (matplotlib is not even imported)
+unless ``--figures`` or an explicit ``--out DIR`` asks for them; their data files
+(``metrics.json`` and ``log.npz``, ``plan.json``) are written as without ``--json``, to
+the default folder when ``--out`` is not given. Without ``--json`` nothing changes: the
+figures are drawn. See :func:`_wants_figures`.
 """
 
 from __future__ import annotations
@@ -68,6 +74,16 @@ class CommandLineError(Exception):
     """Bad command-line input (exit 2)."""
 
 
+FIGURES_HELP = ("draw the figures even with --json (with --json and no --out they are skipped, "
+                "and matplotlib is not loaded)")
+
+
+def _wants_figures(args: argparse.Namespace) -> bool:
+    """Whether ``run`` or ``plan`` draws its figures: always without ``--json``; with
+    ``--json`` only when asked, by ``--figures`` or by an explicit ``--out DIR``."""
+    return bool(args.figures or not args.json or args.out is not None)
+
+
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="sharewalk",
@@ -88,7 +104,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--seed", type=int, default=None, help="override [sim] seed")
     run.add_argument("--batch", type=int, default=None, help="override [sim] batch (walkers)")
     run.add_argument("--json", action="store_true",
-                     help="print only the metrics, as one JSON object, on stdout")
+                     help="print only the metrics, as one JSON object, on stdout; metrics.json and "
+                          "log.npz are still written, the figures only with --out or --figures")
+    run.add_argument("--figures", action="store_true", help=FIGURES_HELP)
     run.add_argument("--no-log", dest="no_log", action="store_true",
                      help="keep no per-step log: metrics only (metrics.json; no log.npz and no figures, "
                           "which draw the log), in memory that does not grow with the duration")
@@ -107,7 +125,10 @@ def _parser() -> argparse.ArgumentParser:
                       help="the walker's pose: x [m], y [m], heading [deg]")
     plan.add_argument("--to", dest="goal", required=True, metavar="PLACE|X,Y", help="a place name or a point [m]")
     plan.add_argument("--out", default=None, help="output folder (default: out/plan)")
-    plan.add_argument("--json", action="store_true", help="print the plan as one JSON object")
+    plan.add_argument("--json", action="store_true",
+                      help="print the plan as one JSON object on stdout; plan.json is still written, "
+                           "plan.png only with --out or --figures")
+    plan.add_argument("--figures", action="store_true", help=FIGURES_HELP)
 
     maps = sub.add_parser("maps", help="list the bundled maps")
     maps.add_argument("--json", action="store_true", help="print the maps as one JSON list")
@@ -201,13 +222,16 @@ def cmd_plan(args: argparse.Namespace) -> int:
         raise CommandLineError(str(exc)) from None
     out = FsPath(args.out) if args.out else FsPath("out") / "plan"
     data = json_ready(plan.to_json())
-    from .viz.plans import plot_plan
-    from .viz.plots import save
+    figures = _wants_figures(args)
 
     def write() -> None:
         out.mkdir(parents=True, exist_ok=True)
         (out / "plan.json").write_text(json.dumps(data, indent=2) + "\n", encoding="utf-8")
-        save(plot_plan(m, plan), str(out / "plan.png"))
+        if figures:  # matplotlib is loaded only to draw
+            from .viz.plans import plot_plan
+            from .viz.plots import save
+
+            save(plot_plan(m, plan), str(out / "plan.png"))
 
     _writing(out, write)
     if args.json:
@@ -220,7 +244,8 @@ def cmd_plan(args: argparse.Namespace) -> int:
             table.add_row(key, f"{data[key]:.4g}")
         table.add_row("waypoints", str(len(data["waypoints"])))
         out_console.print(table)
-        out_console.print(f"wrote {out / 'plan.json'}, {out / 'plan.png'}", markup=False)
+        written = [out / "plan.json"] + ([out / "plan.png"] if figures else [])
+        out_console.print("wrote " + ", ".join(str(f) for f in written), markup=False)
     return EXIT_OK
 
 
@@ -277,11 +302,10 @@ def cmd_params(args: argparse.Namespace) -> int:
 
 
 def _progress(enabled: bool) -> tuple[Callable[[float], None] | None, Callable[[], None]]:
-    """A progress callback that shows a bar on stderr once a run passes one second."""
+    """A progress callback that shows a bar on stderr once a run passes one second (rich
+    is imported then: a shorter run never loads it)."""
     if not enabled:
         return None, lambda: None
-    from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
-
     start = time.monotonic()
     state: dict[str, Any] = {}
 
@@ -289,6 +313,8 @@ def _progress(enabled: bool) -> tuple[Callable[[float], None] | None, Callable[[
         if "bar" not in state:
             if time.monotonic() - start < 1.0:
                 return
+            from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
+
             bar = Progress(TextColumn("simulating"), BarColumn(), TextColumn("{task.percentage:>3.0f}%"),
                            TimeRemainingColumn(), console=err_console.console, transient=True)
             bar.start()
@@ -331,10 +357,10 @@ def _metrics_table(runs: dict[str, Result]) -> Table:
     return table
 
 
-def _finish(runs: dict[str, Result], out: FsPath, as_json: bool) -> None:
+def _finish(runs: dict[str, Result], out: FsPath, as_json: bool, figures: bool = True) -> None:
     from .io.outputs import json_ready, write_outputs
 
-    files = _writing(out, lambda: write_outputs(out, runs))
+    files = _writing(out, lambda: write_outputs(out, runs, figures=figures))
     if as_json:
         metrics = next(iter(runs.values())).metrics if len(runs) == 1 else {
             n: r.metrics for n, r in runs.items()}
@@ -357,7 +383,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario)
     out = FsPath(args.out) if args.out else FsPath("out") / FsPath(args.scenario).stem
     result = _run_scenario(scenario, seed=args.seed, batch=args.batch, show_progress=True, keep_log=not args.no_log)
-    _finish({scenario.strategy: result}, out, args.json)
+    _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args))
     return EXIT_OK
 
 

@@ -7,7 +7,13 @@
 
 A run that kept no log (``keep_log=False``, ``sharewalk run --no-log``) has only its
 metrics: ``log.npz`` and every figure (they all draw the per-step log) are skipped, and
-the returned :class:`OutputFiles` says so in ``skipped``.
+the returned :class:`OutputFiles` says so in ``skipped``. With ``figures=False``
+(``sharewalk run --json`` without ``--out`` nor ``--figures``) the figures are skipped
+too, and matplotlib is never imported.
+
+Importing this module loads numpy only: the simulator (for :class:`Result`, a type here)
+and the figures (matplotlib) are imported when used, so that :func:`json_ready` costs
+nothing to the commands that only print JSON.
 """
 
 from __future__ import annotations
@@ -16,11 +22,12 @@ import json
 import math
 from collections.abc import Mapping
 from pathlib import Path as FsPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ..sim.result import Result
+if TYPE_CHECKING:  # pragma: no cover
+    from ..sim.result import Result
 
 
 def json_ready(value: Any) -> Any:
@@ -51,13 +58,17 @@ class OutputFiles(dict[str, FsPath]):
 
 #: Why :func:`write_outputs` skips the log and the figures of a run without a log.
 NO_LOG = "the run kept no per-step log (keep_log=False, sharewalk run --no-log)"
+#: Why :func:`write_outputs` skips the figures when called with ``figures=False``.
+NO_FIGURES = "figures not requested (figures=False: sharewalk run --json without --out or --figures)"
 
 
-def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result]) -> OutputFiles:
+def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result], *, figures: bool = True) -> OutputFiles:
     """Write the output files for one run (``runs`` of length 1) or several runs shown
     side by side (metrics keyed by run name): ``metrics.json``, ``log.npz`` and the
     figures. When a run kept no log, only ``metrics.json``: the log and the figures, which
-    all draw the log, are listed in the result's ``skipped``."""
+    all draw the log, are listed in the result's ``skipped``. With ``figures=False``,
+    ``metrics.json`` and ``log.npz`` only: the figures are listed in ``skipped``
+    (:data:`NO_FIGURES`) and matplotlib is not imported."""
     out = FsPath(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names = list(runs)
@@ -66,21 +77,26 @@ def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result]) -> OutputFi
     metrics = results[0].metrics if single else {n: runs[n].metrics for n in names}
     wheels = all("wheels" in r.info.get("plots", ()) for r in results)  # motorized rear wheels (Fig 6.8)
     steering = single and "steering" in results[0].info.get("plots", ())  # steering motors (Figs 7.14, 7.21)
-    figures = ("trajectory", "errors") + (("wheels",) if wheels else ()) + (("steering", "currents") if steering else ())
+    names_of_figures = ("trajectory", "errors") + (("wheels",) if wheels else ()) + (
+        ("steering", "currents") if steering else ())
     files = OutputFiles({"metrics": out / "metrics.json"})
     files["metrics"].write_text(json.dumps(json_ready(metrics), indent=2) + "\n", encoding="utf-8")
     if not all(r.has_log for r in results):
-        files.skipped.update(dict.fromkeys(("log", *figures), NO_LOG))
+        files.skipped.update(dict.fromkeys(("log", *names_of_figures), NO_LOG))
         return files
-    from ..viz.plots import plot_errors, plot_trajectory, plot_wheel_speeds, save
-
-    files.update({"log": out / "log.npz", **{f: out / f"{f}.png" for f in figures}})
+    files["log"] = out / "log.npz"
     arrays: dict[str, np.ndarray] = {}
     for n, r in runs.items():
         prefix = "" if single else f"{n}/"
         for k, v in r.log.items():
             arrays[prefix + k] = v
     np.savez_compressed(files["log"], **arrays)
+    if not figures:
+        files.skipped.update(dict.fromkeys(names_of_figures, NO_FIGURES))
+        return files
+    from ..viz.plots import plot_errors, plot_trajectory, plot_wheel_speeds, save
+
+    files.update({f: out / f"{f}.png" for f in names_of_figures})
     save(plot_trajectory(results, names), str(files["trajectory"]))
     save(plot_errors(results, names), str(files["errors"]))
     if wheels:

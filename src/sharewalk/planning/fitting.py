@@ -47,7 +47,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import minimize
 
 from ..geometry.angles import wrap_angle
 from ..geometry.path import Piece
@@ -300,6 +299,8 @@ def optimize_headings(points: ArrayLike, start_heading: float, *, end_heading: f
         return jac[:, free]
 
     if len(free):
+        from scipy.optimize import minimize  # here only: importing scipy.optimize takes ~0.1-0.4 s
+
         v0 = th0[free]
         bounds = [(float(a - HEADING_BOUND_RAD), float(a + HEADING_BOUND_RAD)) for a in v0]
         minimize(objective, v0, jac=objective_grad, method="SLSQP", bounds=bounds,
