@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import contextlib
 import os
+import types
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -154,7 +155,12 @@ class Kernel:
             import numba
 
             _compile_helpers()
-            self._threaded = numba.njit(cache=True, nogil=True, parallel=True)(self.source)
+            # a copy under another name: numba's cache tells functions apart by name and
+            # line, not by options, so the same function would load its one-thread code
+            source = types.FunctionType(self.source.__code__, self.source.__globals__, self.source.__name__ + "_threaded",
+                                        self.source.__defaults__, self.source.__closure__)
+            source.__qualname__ = self.source.__qualname__ + "_threaded"
+            self._threaded = numba.njit(cache=True, nogil=True, parallel=True)(source)
         return self._threaded
 
     def __call__(self, *args: Any) -> Any:
@@ -261,11 +267,19 @@ def cache_directory() -> str:
 
 
 def _configure_cache() -> None:
+    """The kernels' cache directory, and numba's own ``workqueue`` threading layer unless
+    ``NUMBA_THREADING_LAYER`` chooses another: it is always there and stays safe in a
+    process that forks afterwards (a process pool, a sweep), where GNU OpenMP, numba's
+    first choice when present, is not. It does not allow two Python threads to run
+    threaded kernels at the same moment; only batches of at least
+    :data:`PARALLEL_MIN_BATCH` walkers run them."""
     global _cache_configured
     if not _cache_configured:
         import numba
 
         numba.config.CACHE_DIR = cache_directory()
+        if not os.environ.get("NUMBA_THREADING_LAYER"):
+            numba.config.THREADING_LAYER = "workqueue"
         _cache_configured = True
 
 

@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from .. import kernels
 from .._params import ParameterError, param, validate
 from ..contract import Command, Controller
 from ..control.approach import DEFAULT_APPROACH_GAIN, TanhApproach
@@ -43,7 +44,6 @@ from ..devices import device_metric_names, simulated_devices
 from ..geometry import sampled
 from ..geometry.angles import angle_diff
 from ..geometry.path import Path
-from .. import kernels
 from ..kernels import as_batch, jitable, kernel, prange
 from ..metrics.core import DeviceCounter, LogStatistics, step_metric_classes
 from ..models.walkers import Walker
