@@ -89,7 +89,7 @@ def test_the_control_core_imports_no_heavy_library():
     """A walker's computer restarts its controller: ``import sharewalk.control`` loads numpy
     and the core only (issue 11; its time is reported by benchmarks/bench_import.py)."""
     code = ("import sys, sharewalk.control, sharewalk.models, sharewalk.contract\n"
-            "heavy = ('pydantic', 'shapely', 'scipy', 'matplotlib', 'networkx', 'rich', 'Clothoids')\n"
+            "heavy = ('pydantic', 'shapely', 'scipy', 'matplotlib', 'networkx', 'rich', 'Clothoids', 'numba')\n"
             "print([m for m in heavy if m in sys.modules])\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert p.returncode == 0 and p.stdout.strip() == "[]", (p.stdout, p.stderr)

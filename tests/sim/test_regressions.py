@@ -79,8 +79,12 @@ def test_resource_and_precision_limits_are_input_errors(sections, key):
     assert any(k == key for k, _ in info.value.problems), info.value.problems
 
 
-def test_batch_override_is_bounded():
+def test_batch_override_is_bounded(monkeypatch):
     sc = parse_scenario(scenario(sim={"duration_s": 600.0}))
-    # the log (sim.duration_s) or, on a machine with less free memory, the working arrays (sim.batch)
+    # a million walkers within a 1 GiB budget: the working arrays (sim.batch; or the log,
+    # sim.duration_s) cannot fit. (On a large machine they now can: the log of a batch run
+    # is decimated and the metrics take O(B) memory; the budget makes the test the same
+    # on every machine.)
+    monkeypatch.setattr(sharewalk.sim.loop, "default_memory_budget", lambda: 1024**3)
     with pytest.raises(ScenarioError, match=r"sim\.(duration_s|batch)"):
         sharewalk.simulate(sc, batch=10**6)
