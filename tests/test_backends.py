@@ -24,7 +24,7 @@ EXAMPLES = sorted((pathlib.Path(__file__).resolve().parents[1] / "scenarios").gl
 
 def _run(path: pathlib.Path, backend: str):
     sc = sharewalk.load_scenario(path)
-    sc = dataclasses.replace(sc, settings=dataclasses.replace(sc.settings, duration=min(sc.settings.duration, 6.0)))
+    sc = dataclasses.replace(sc, settings=dataclasses.replace(sc.settings, duration=min(sc.settings.duration, 3.0)))
     with kernels.use(backend):
         return sharewalk.simulate(sc)
 

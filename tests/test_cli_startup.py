@@ -90,6 +90,7 @@ def test_plan_json_with_figures_draws_the_png(tmp_path):
     assert "matplotlib" in imported
 
 
+@pytest.mark.slow
 def test_plan_json_with_an_explicit_out_draws_the_png(tmp_path):
     code, out, imported, written = cli(tmp_path, *PLAN, "--json", "--out", "here")
     assert code == 0
@@ -97,6 +98,7 @@ def test_plan_json_with_an_explicit_out_draws_the_png(tmp_path):
     assert written == ["here/plan.json", "here/plan.png"]
 
 
+@pytest.mark.slow
 def test_plan_without_json_is_unchanged(tmp_path):
     code, out, imported, written = cli(tmp_path, *PLAN)
     assert code == 0
@@ -120,6 +122,7 @@ def test_run_json_without_out_writes_the_data_but_no_figure(tmp_path, scenario):
     assert "matplotlib" not in imported
 
 
+@pytest.mark.slow
 def test_run_json_with_figures_draws_them(tmp_path, scenario):
     code, out, imported, written = cli(tmp_path, "run", scenario.name, "--json", "--figures")
     assert code == 0
@@ -129,6 +132,7 @@ def test_run_json_with_figures_draws_them(tmp_path, scenario):
     assert "matplotlib" in imported
 
 
+@pytest.mark.slow
 def test_run_json_with_an_explicit_out_still_draws_the_figures(tmp_path, scenario):
     """The shared contract checker runs ``sharewalk run s.toml --out DIR --json`` and wants
     trajectory.png and errors.png in DIR."""

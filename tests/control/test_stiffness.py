@@ -259,6 +259,7 @@ def theorem_8_runs():
     return {law: _closed_loop(law, STARTS, t_end=6.0, dt=2.5e-3) for law in U_V_LAWS}
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law", U_V_LAWS)
 def test_theorem_8_attitude_and_steering_errors_vanish(law, theorem_8_runs):
     """Theorem 8 (7.12): from off-path starts with the ideal phi_dot = u_v, e_theta and
@@ -269,6 +270,7 @@ def test_theorem_8_attitude_and_steering_errors_vanish(law, theorem_8_runs):
     assert np.max(np.abs(phi)) < np.radians(60)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("law", U_V_LAWS)
 def test_lyapunov_v2_never_increases(law, theorem_8_runs):
     """Proof of Theorem 8: V_2 = V_1 + 1 - cos(e_phi/2) is non-increasing under (7.10)

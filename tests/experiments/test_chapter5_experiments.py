@@ -13,6 +13,7 @@ def thresholds():
     return run_experiment("braking-thresholds", runs=8, seed=0)
 
 
+@pytest.mark.slow
 def test_table_5_1_trends(thresholds):
     """§5.3.2, Table 5.1: as theta_q2 grows, braking actions fall and the mean braking time
     rises; the errors stay within the critical distances l_o (Fig 5.9)."""
@@ -29,6 +30,7 @@ def test_table_5_1_trends(thresholds):
     assert thresholds.summary["trend_actions_fall"] and thresholds.summary["trend_mean_braking_time_rises"]
 
 
+@pytest.mark.slow
 def test_delay_compensation_brings_the_delayed_run_closer_to_ideal():
     r = run_experiment("delay-compensation", runs=6, seed=1)
     by = {row["case"]: row for row in r.rows}
@@ -37,6 +39,7 @@ def test_delay_compensation_brings_the_delayed_run_closer_to_ideal():
     assert by["compensated"]["braking actions"] < by["delayed"]["braking actions"]
 
 
+@pytest.mark.slow
 def test_experiment_outputs(thresholds, tmp_path):
     files = write_experiment(thresholds, tmp_path)
     names = {f.name for f in files}
@@ -63,6 +66,7 @@ def comparison():
     return run_experiment("guidance-comparison", runs=8, seed=0)
 
 
+@pytest.mark.slow
 def test_guidance_comparison_lateral_error_table_5_3(comparison):
     """Table 5.3: combined guidance keeps |l_y| close to braking only (within 25 %) and well
     below haptic only (less than half)."""
@@ -79,6 +83,7 @@ def test_guidance_comparison_lateral_error_table_5_3(comparison):
 @pytest.mark.xfail(strict=True, reason="not reproduced: the simulated users react too slowly for the cue at "
                    "30 deg to prevent the brakes at 40 deg; the thesis's participants halved the braking "
                    "(Table 5.3). See the closing note of issue 3.")
+@pytest.mark.slow
 def test_guidance_comparison_combined_brakes_less_often(comparison):
     by = {r["strategy"]: r for r in comparison.rows}
     assert by["braking_haptic"]["brakes interventions"] < 0.8 * by["braking"]["brakes interventions"]
