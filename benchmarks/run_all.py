@@ -616,7 +616,8 @@ def _error_rows(group: str, exc: BaseException) -> list[Row]:
 
 def run_groups(cfg: Config, only: tuple[str, ...], status: Callable[[str], None]) -> Report:
     start = time.perf_counter()
-    report = Report("quick" if cfg is QUICK else "full", machine_info(), kernels.warm_up())
+    warm = kernels.warm_up()  # first: it selects the compiled kernels (backend auto) the header reports
+    report = Report("quick" if cfg is QUICK else "full", machine_info(), warm)
     compare = kernels.backend() != "numpy"
     if not compare:
         report.notes.append("the kernel backend is numpy: numpy/compiled not measured")
