@@ -121,19 +121,24 @@ def _passivity_args(path, state, obs, has_actuated, params):
             *passivity.passivity_constants(params, B_AXLE, RADIUS), DT)
 
 
-def _check_passivity(args, n):
-    """The four implementations of one step agree; return the reference's rows."""
-    k = passivity.passivity_step
+def _check_kernel(k, names, args, n):
+    """The four implementations of one step agree (reference, compiled, dispatched -
+    threaded from kernels.PARALLEL_MIN_BATCH walkers on - and the plain-Python loop);
+    return the reference's rows and the compiled rows by name."""
     want = k.reference(*args)
-    names = passivity.STEP_ROWS
     compiled = k.compiled(*args)
     _close(compiled, want, names)
     with kernels.use("numba"):
-        dispatched = k(*args)  # the threaded version from kernels.PARALLEL_MIN_BATCH walkers on
+        dispatched = k(*args)
     assert np.array_equal(dispatched, compiled)  # the threads share nothing: the same numbers
     if n < kernels.PARALLEL_MIN_BATCH:
         _close(k.source(*args), want, names)  # the loop as plain Python (slow: small batches)
-    rows = dict(zip(names, compiled, strict=True))
+    return want, dict(zip(names, compiled, strict=True))
+
+
+def _check_passivity(args, n):
+    """The four implementations of one step agree; return the reference's rows."""
+    want, rows = _check_kernel(passivity.passivity_step, passivity.STEP_ROWS, args, n)
     for name in (*PASSIVITY_ACTUATION, *passivity.PassivityState._fields):
         assert np.all(np.isfinite(rows[name])), name  # never NaN to an actuator (or into the state)
     return want
@@ -319,17 +324,7 @@ def _stiffness_args(path, state, obs, params, rigid):
 
 
 def _check_stiffness(args, n):
-    k = stiffness.stiffness_step
-    want = k.reference(*args)
-    names = stiffness.STEP_ROWS
-    compiled = k.compiled(*args)
-    _close(compiled, want, names)
-    with kernels.use("numba"):
-        dispatched = k(*args)  # the threaded version from kernels.PARALLEL_MIN_BATCH walkers on
-    assert np.array_equal(dispatched, compiled)  # the threads share nothing: the same numbers
-    if n < kernels.PARALLEL_MIN_BATCH:
-        _close(k.source(*args), want, names)  # the loop as plain Python (slow: small batches)
-    rows = dict(zip(names, compiled, strict=True))
+    want, rows = _check_kernel(stiffness.stiffness_step, stiffness.STEP_ROWS, args, n)
     for name in (*STIFFNESS_ACTUATION, "s", "q"):
         assert np.all(np.isfinite(rows[name])), name
     return want
