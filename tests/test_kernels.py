@@ -224,3 +224,22 @@ def test_tracking_from_a_projection_is_projecting_near_it(seed):
             near = path.project_near(qx, qy, previous.s)
         for a, b in zip(tracked, near, strict=True):
             assert np.array_equal(a, b)
+
+
+def test_a_child_forked_after_threads_ran_computes_on_one_thread():
+    """numba aborts a forked child that restarts OpenMP threads: the kernels of such a
+    child (a process pool) run on one thread, with the same numbers."""
+    import multiprocessing
+
+    rng, path, (s_samples, table, last, length, _), s, px, py, th = _path_cases(7, kernels.PARALLEL_MIN_BATCH + 1)
+    args = (s_samples, table, last, length, s, px, py, th, np.full(len(s), 0.8), 4.0, 1.0, 0.5, 0.007)
+    parent = laws.attitude_step(*args)  # threaded
+    assert kernels._THREADS["launched"]
+    ctx = multiprocessing.get_context("fork")
+    with ctx.Pool(1) as pool:
+        child, forked = pool.apply(_child_step, (args,))
+    assert forked and np.array_equal(child, parent)
+
+
+def _child_step(args):
+    return laws.attitude_step(*args), kernels._THREADS["forked"]

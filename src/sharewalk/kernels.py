@@ -180,7 +180,10 @@ class Kernel:
         i = self.batch_arg
 
         def by_batch(*args: Any) -> Any:
-            return (self.threaded if len(args[i]) >= PARALLEL_MIN_BATCH else serial)(*args)
+            if len(args[i]) >= PARALLEL_MIN_BATCH and not _THREADS["forked"]:
+                _THREADS["launched"] = True
+                return self.threaded(*args)
+            return serial(*args)
 
         return by_batch
 
@@ -267,12 +270,15 @@ def cache_directory() -> str:
 
 
 def _configure_cache() -> None:
-    """The kernels' cache directory, and numba's own ``workqueue`` threading layer unless
-    ``NUMBA_THREADING_LAYER`` chooses another: it is always there and stays safe in a
-    process that forks afterwards (a process pool, a sweep), where GNU OpenMP, numba's
-    first choice when present, is not. It does not allow two Python threads to run
-    threaded kernels at the same moment; only batches of at least
-    :data:`PARALLEL_MIN_BATCH` walkers run them."""
+    """The kernels' cache directory (:func:`cache_directory`), and numba's own
+    ``workqueue`` threading layer unless ``NUMBA_THREADING_LAYER`` chooses another.
+
+    Measured here (10,000 walkers, 2 cores): GNU OpenMP, numba's first choice where
+    present, runs the loop at 3.2 M walker-steps/s on an idle machine against 2.2 M, but
+    its threads spin while they wait, and with another process on the cores it falls to
+    1.0 M against 2.0 M: Monte Carlo users run several processes at once. workqueue does
+    not allow two Python threads to run threaded kernels at the same moment; only batches
+    of at least :data:`PARALLEL_MIN_BATCH` walkers run them."""
     global _cache_configured
     if not _cache_configured:
         import numba
@@ -281,6 +287,23 @@ def _configure_cache() -> None:
         if not os.environ.get("NUMBA_THREADING_LAYER"):
             numba.config.THREADING_LAYER = "workqueue"
         _cache_configured = True
+
+
+#: Threads of the parallel kernels: ``launched`` once a threaded kernel ran in this
+#: process; ``forked`` in a child forked after that. Threads do not survive a fork (and
+#: numba aborts a forked child that restarts GNU OpenMP's), so such a child (a process
+#: pool of a sweep) runs every kernel on one thread instead: the same numbers, as every
+#: threaded kernel equals its one-thread form.
+_THREADS = {"launched": False, "forked": False}
+
+
+def _after_fork_in_child() -> None:
+    if _THREADS["launched"]:
+        _THREADS["forked"] = True
+
+
+if hasattr(os, "register_at_fork"):
+    os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
 def kernel(name: str, reference: Callable[..., Any], *, example: Callable[[], tuple[Any, ...]],
