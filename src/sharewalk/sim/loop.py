@@ -263,6 +263,8 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
     stop_at_end = settings.stop_at_path_end
     end_s = path.length - 1e-9
     active_f = active.astype(float)  # the "active" column, rebuilt when a walker stops
+    n_active = batch
+    steps_all = 0  # steps every walker was active (added to steps_run at the end)
     for k in range(settings.steps):
         t = k * dt
         # the static frame, tracked continuously; a global search now and then lets it jump
@@ -284,6 +286,7 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
                 completed |= finished & (proj.distance <= settings.goal_tolerance)
                 active &= ~finished
                 active_f = active.astype(float)
+                n_active = int(np.count_nonzero(active))
         if clearance is not None:
             min_clearance = np.where(active, np.minimum(min_clearance, clearance), min_clearance)
             hit = active & (clearance <= 0.0)
@@ -291,7 +294,8 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
             if settings.stop_on_collision and hit.any():
                 active &= ~hit
                 active_f = active.astype(float)
-        if not active.any():
+                n_active = int(np.count_nonzero(active))
+        if not n_active:
             break
 
         obs_true = walker.observe(state, t, v_meas, omega_meas, actuated)
@@ -321,8 +325,11 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
                 counter.update(applied.actuators[name], active)
         if injector is not None:
             applied = injector.actuate(t, command, applied, active, dt)
-        steps_run += active
-        if not active.all():  # a walker that stopped is released: its motors do nothing more
+        if n_active == batch:  # (the common case: one scalar add, not a masked one)
+            steps_all += 1
+        else:
+            steps_run += active
+        if n_active < batch:  # a walker that stopped is released: its motors do nothing more
             applied = dataclasses.replace(applied, authority=np.where(active, applied.authority, 0.0),
                                           actuators={k: np.where(active, v, 0.0) for k, v in applied.actuators.items()})
         new_state, motion = walker.step(state, intent, applied, dt)
@@ -369,6 +376,7 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
     if progress is not None:
         progress(1.0)
 
+    steps_run += steps_all
     for w in sinks:
         w.end()
     arrays = log.arrays() if log is not None else {}
