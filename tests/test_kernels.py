@@ -243,3 +243,25 @@ def test_a_child_forked_after_threads_ran_computes_on_one_thread():
 
 def _child_step(args):
     return laws.attitude_step(*args), kernels._THREADS["forked"]
+
+
+def test_an_unwritable_cache_directory_falls_back_to_the_temporary_one(tmp_path, monkeypatch):
+    import os
+    import tempfile
+
+    home = str(tmp_path / "home" / "kernels-x")
+    real = os.makedirs
+
+    def refuse_home(path, *args, **kwargs):
+        if str(path).startswith(str(tmp_path / "home")):
+            raise PermissionError(13, "Permission denied", str(path))
+        return real(path, *args, **kwargs)
+
+    monkeypatch.setattr(os, "makedirs", refuse_home)
+    monkeypatch.setattr(tempfile, "gettempdir", lambda: str(tmp_path / "tmp"))
+    got = kernels._writable(home)
+    assert got == os.path.join(str(tmp_path / "tmp"), f"sharewalk-{os.getuid()}", "kernels-x")
+    assert os.path.isdir(got)
+    monkeypatch.setattr(tempfile, "gettempdir", lambda: str(tmp_path / "home"))
+    with pytest.raises(RuntimeError, match="NUMBA_CACHE_DIR"):
+        kernels._writable(home)

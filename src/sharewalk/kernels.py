@@ -283,10 +283,28 @@ def _configure_cache() -> None:
     if not _cache_configured:
         import numba
 
-        numba.config.CACHE_DIR = cache_directory()
+        numba.config.CACHE_DIR = _writable(cache_directory())
         if not os.environ.get("NUMBA_THREADING_LAYER"):
             numba.config.THREADING_LAYER = "workqueue"
         _cache_configured = True
+
+
+def _writable(directory: str) -> str:
+    """``directory``, created, or where it cannot be written (a read-only home) the same
+    name under the system's temporary directory; numba refuses to compile a cached kernel
+    it cannot cache."""
+    import tempfile
+
+    for candidate in (directory, os.path.join(tempfile.gettempdir(), f"sharewalk-{os.getuid()}",
+                                              os.path.basename(directory))):
+        try:
+            os.makedirs(candidate, exist_ok=True)
+        except OSError:
+            continue
+        if os.access(candidate, os.W_OK):
+            return candidate
+    raise RuntimeError(f"no writable directory for the compiled kernels' cache ({directory}): set NUMBA_CACHE_DIR "
+                       f"or SHAREWALK_KERNELS=numpy")
 
 
 #: Threads of the parallel kernels: ``launched`` once a threaded kernel ran in this
