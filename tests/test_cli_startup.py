@@ -162,3 +162,15 @@ def test_help_documents_figures(capsys, command):
         main([command, "--help"])
     text = " ".join(capsys.readouterr().out.split())
     assert "--figures" in text and "draw the figures even with --json" in text
+
+
+def test_a_bad_kernel_backend_in_the_environment_exits_2(tmp_path):
+    import os
+    import subprocess
+    import sys
+
+    env = {**os.environ, "SHAREWALK_KERNELS": "gpu"}
+    p = subprocess.run([sys.executable, "-m", "sharewalk.cli", "maps", "--json"], capture_output=True, text=True,
+                       env=env, cwd=tmp_path)
+    assert p.returncode == 2 and "SHAREWALK_KERNELS='gpu'" in p.stderr and "Traceback" not in p.stderr
+    assert not p.stdout

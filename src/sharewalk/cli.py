@@ -419,6 +419,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return EXIT_OK
     try:
+        from . import kernels
+
+        try:  # the environment is input too: a bad backend name is refused before any work
+            kernels.backend()
+        except ValueError as exc:
+            raise CommandLineError(str(exc)) from None
         commands = {"run": cmd_run, "demo": cmd_demo, "params": cmd_params, "experiment": cmd_experiment,
                     "plan": cmd_plan, "maps": cmd_maps}
         return commands[args.command](args)
