@@ -43,7 +43,7 @@ from ..control.approach import DEFAULT_APPROACH_GAIN, TanhApproach
 from ..devices import device_metric_names, simulated_devices
 from ..geometry import sampled
 from ..geometry.angles import angle_diff
-from ..geometry.path import Path
+from ..geometry.path import Path, Projection
 from ..kernels import as_batch, jitable, kernel, prange
 from ..metrics.core import DeviceCounter, LogStatistics, step_metric_classes
 from ..models.walkers import Walker
@@ -269,13 +269,16 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
         t = k * dt
         # the static frame, tracked continuously; a global search now and then lets it jump
         # to a truly closer branch of the path (never to an equally close one)
-        proj = path.track(state.x, state.y, proj)  # = path.project_near(state.x, state.y, proj.s)
+        # = path.project_near(state.x, state.y, proj.s), with the logged errors theta~, e_theta
+        *rows, theta_tilde, e_theta = static_frame(*path.arrays, *as_batch(
+            state.x, state.y, state.theta, proj.s, proj.x_d, proj.y_d, proj.theta_d, proj.curvature), monitor.k)
+        proj = Projection(*rows)
         if k % settings.global_projection_every == 0:
             glob = path.project(state.x, state.y)
             jump = glob.distance < proj.distance - settings.JUMP_MARGIN
             if jump.any():
                 proj = type(proj)(*(np.where(jump, g, p) for g, p in zip(glob, proj, strict=True)))
-        theta_tilde, e_theta = monitor_errors(*as_batch(state.theta, proj.theta_d, proj.l_y), monitor.k)
+                theta_tilde, e_theta = monitor_errors(*as_batch(state.theta, proj.theta_d, proj.l_y), monitor.k)
         clearance = world.clearance(walker.geometry, state) if world is not None else None
         if stop_at_end:
             # past the normal line at the path end, the trial is over; it counts as completed
@@ -425,6 +428,40 @@ def monitor_errors(theta: FloatArray, theta_d: FloatArray, l_y: FloatArray, k: f
     for j in prange(n):
         out[0, j], out[1, j] = _monitor_point(theta[j], theta_d[j], l_y[j], k)
     return out
+
+
+def static_frame_reference(s_samples: FloatArray, table: FloatArray, last: int, length: float, spacing: float,
+                           x: FloatArray, y: FloatArray, theta: FloatArray, s: FloatArray, x_d: FloatArray,
+                           y_d: FloatArray, theta_d: FloatArray, curvature: FloatArray, k: float) -> tuple[FloatArray, ...]:
+    """The loop's static frame at one step: the rows of :meth:`Path.track` from the previous
+    projection ``(s, x_d, y_d, theta_d, curvature)``, then :func:`monitor_errors_reference`
+    at the new one (``theta~``, ``e_theta``): ten rows."""
+    rows = sampled.track_reference(s_samples, table, last, length, spacing, x, y, s, x_d, y_d, theta_d, curvature,
+                                   STATIC_NEWTON_STEPS)
+    return (*rows, *monitor_errors_reference(theta, rows[6], rows[1], k))
+
+
+def _static_frame_example() -> tuple[object, ...]:
+    args = sampled._track_example()
+    return (*args[:5], args[5], args[6], np.array([0.3, -2.0]), *args[7:12], 0.5)
+
+
+@kernel("sim.static_frame", static_frame_reference, example=_static_frame_example, parallel=True, batch_arg=5)
+def static_frame(s_samples: FloatArray, table: FloatArray, last: int, length: float, spacing: float, x: FloatArray,
+                 y: FloatArray, theta: FloatArray, s: FloatArray, x_d: FloatArray, y_d: FloatArray,
+                 theta_d: FloatArray, curvature: FloatArray, k: float) -> FloatArray:
+    n = len(x)
+    out = np.empty((10, n))
+    for j in prange(n):
+        (out[0, j], out[1, j], out[2, j], out[3, j], out[4, j], out[5, j], out[6, j],
+         out[7, j]) = sampled.near_point_from(s_samples, table, last, length, spacing, x[j], y[j], s[j], x_d[j],
+                                              y_d[j], theta_d[j], curvature[j], STATIC_NEWTON_STEPS)
+        out[8, j], out[9, j] = _monitor_point(theta[j], out[6, j], out[1, j], k)
+    return out
+
+
+#: Newton steps of the loop's static-frame tracking (those of :meth:`Path.project_near`).
+STATIC_NEWTON_STEPS = 2
 
 # ---------------------------------------------------------------- memory
 #: Share of the machine's available memory (``MemAvailable``) a run may plan to use.
