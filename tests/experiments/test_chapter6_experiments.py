@@ -1,6 +1,7 @@
 """Chapter-6 experiments at reduced size: the ordering of Fig 6.5 and the population run."""
 
 import json
+import math
 
 import pytest
 
@@ -43,6 +44,28 @@ def test_passivity_users_population(tmp_path):
     assert {"trajectories.png", "errors.png", "wheels.png"} <= {f.name for f in files}
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["table_6_2"]["alpha"] == 0.37
+    # issue 13 part 5: no NaN or null in the summary where the table has a number
+    measured = [r["worst measured wheel ratio"] for r in res.rows]
+    finite = [m for m in measured[:-1] if math.isfinite(m)]
+    assert finite and summary["worst_measured_ratio_steady_pace"] == pytest.approx(max(finite))
+    assert summary["worst_measured_ratio_chapter5_pace"] == pytest.approx(measured[-1])
+    # and the check against the user's true pace flags exactly the rows above its tolerance
+    tol = summary["true_pace_tolerance"]
+    assert summary["faster_than_the_user"] == [r["user"] for r in res.rows
+                                               if r["worst settled wheel ratio"] > 1 + tol]
+    settled = [r["worst settled wheel ratio"] for r in res.rows if math.isfinite(r["worst settled wheel ratio"])]
+    assert settled and all(s <= m + 1e-12 for s, m in zip(settled, [r["worst measured wheel ratio"] for r in res.rows
+                                                                    if math.isfinite(r["worst settled wheel ratio"])],
+                                                       strict=True))
+    assert summary["never_faster_than_the_user"] == (not summary["faster_than_the_user"])
+
+
+def test_the_summary_takes_the_largest_finite_ratio():
+    """max() over rows starting with NaN (a user without robot window) gave NaN (null)."""
+    from sharewalk.experiments.chapter6 import _largest
+
+    assert _largest([float("nan"), 1.162, 0.9]) == 1.162
+    assert _largest([float("nan"), None]) is None
 
 
 def test_passivity_experiment_from_the_cli(tmp_path, capsys):

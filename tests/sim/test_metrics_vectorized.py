@@ -181,6 +181,7 @@ def ref_passivity_walker(self, i, steps, step_dt):
         "robot_windows": int(self.windows[i]),
         "max_wheel_speed_ratio": float(self.max_ratio[i]) if robot else None,
         "max_measured_wheel_speed_ratio": float(self.max_measured[i]) if robot else None,
+        "max_settled_wheel_speed_ratio": float(self.max_settled[i]) if self.settled_steps[i] else None,  # issue 13
         "mean_speed_ratio": float(self.speed_sum[i] / self.speed_n[i]) if self.speed_n[i] else None,
         "speed_estimate_rmse_mps": float(np.sqrt(self.err_sq[i] / self.err_n[i])) if self.err_n[i] else None,
         "robot_distance_user_still_m": float(self.still_distance[i] * step_dt),
@@ -210,6 +211,7 @@ def ref_passivity_aggregate(per_walker):
         "robot_windows": int(sum(m["robot_windows"] for m in per_walker)),
         "max_wheel_speed_ratio": worst("max_wheel_speed_ratio"),
         "max_measured_wheel_speed_ratio": worst("max_measured_wheel_speed_ratio"),
+        "max_settled_wheel_speed_ratio": worst("max_settled_wheel_speed_ratio"),
         "mean_speed_ratio": mean("mean_speed_ratio"),
         "speed_estimate_rmse_mps": mean("speed_estimate_rmse_mps"),
         "robot_distance_user_still_m": float(sum(m["robot_distance_user_still_m"] for m in per_walker)),

@@ -42,6 +42,22 @@ PASSIVITY_SPEED = OscillatingSpeed(mean=0.8, amplitude=0.1, frequency=0.2)
 STEADY_AFTER_S = 30.0
 
 
+#: Measured wheel speed over the user's true pace, once the motors settled in a robot
+#: window (``max_settled_wheel_speed_ratio``), above which a walker counts as faster than
+#: its user in the ``passivity-users`` summary: the encoders' noise (0.0063 m/s at the
+#: rim, three sigma 2.7 % of a 0.7 m/s pace) stays below it. (In the first motor time
+#: constants of a window the wheels still follow the user's own turning, whose outer
+#: wheel is faster than the user: ``worst measured wheel ratio`` includes those steps.)
+TRUE_PACE_TOLERANCE = 0.05
+
+
+def _largest(values: Any) -> float | None:
+    """The largest finite value (``None`` when there is none: no robot window at all);
+    ``max`` over a list that starts with NaN would be NaN."""
+    finite = [float(v) for v in values if v is not None and math.isfinite(v)]
+    return max(finite) if finite else None
+
+
 def fig_6_5_controllers(path: Path, geometry: Any) -> dict[str, Any]:
     """The three controllers of §6.6 with the approaching angle (4.10):
 
@@ -175,7 +191,8 @@ def passivity_users_experiment(runs: int, seed: int, duration: float = 60.0) -> 
             vals = [scale * m[key] for m in per if m[key] is not None]  # None: no robot window
             row[column], row[column + " std"] = mean_std(vals) if vals else (float("nan"), float("nan"))
         for column, key in (("worst wheel speed ratio", "max_wheel_speed_ratio"),
-                            ("worst measured wheel ratio", "max_measured_wheel_speed_ratio")):
+                            ("worst measured wheel ratio", "max_measured_wheel_speed_ratio"),
+                            ("worst settled wheel ratio", "max_settled_wheel_speed_ratio")):
             vals = [m[key] for m in per if m[key] is not None]
             row[column] = float(max(vals)) if vals else float("nan")
         row["driven while standing [m]"] = float(np.mean([m["robot_distance_user_still_m"] for m in per]))
@@ -184,9 +201,19 @@ def passivity_users_experiment(runs: int, seed: int, duration: float = 60.0) -> 
     params = PassivityParams()
     summary = {
         "users_per_kind": runs, "routes": [r[0] for r in routes],
+        # the guarantee as the controller sees it: commanded wheel speeds over its estimate
         "never_pulled": bool(all(not r["worst wheel speed ratio"] > 1.0 + 1e-9 for r in rows)),
-        "worst_measured_ratio_steady_pace": float(max(r["worst measured wheel ratio"] for r in rows[:-1])),
-        "worst_measured_ratio_chapter5_pace": rows[-1]["worst measured wheel ratio"],
+        # and as the person feels it: measured wheel speeds over their true pace
+        "worst_measured_ratio_steady_pace": _largest(r["worst measured wheel ratio"] for r in rows[:-1]),
+        "worst_measured_ratio_chapter5_pace": _largest([rows[-1]["worst measured wheel ratio"]]),
+        # the robot's own doing: measured over true pace once the motors settled in a window
+        "worst_settled_ratio_steady_pace": _largest(r["worst settled wheel ratio"] for r in rows[:-1]),
+        "worst_settled_ratio_chapter5_pace": _largest([rows[-1]["worst settled wheel ratio"]]),
+        "true_pace_tolerance": TRUE_PACE_TOLERANCE,
+        "faster_than_the_user": [r["user"] for r in rows
+                                 if r["worst settled wheel ratio"] > 1.0 + TRUE_PACE_TOLERANCE],
+        "never_faster_than_the_user": bool(all(not r["worst settled wheel ratio"] > 1.0 + TRUE_PACE_TOLERANCE
+                                               for r in rows)),
         "table_6_2": {"alpha": params.alpha, "Omega_radps": params.omega_threshold,
                       "theta_q1_deg": math.degrees(params.theta_q1), "theta_q2_deg": math.degrees(params.theta_q2),
                       "T_R_s": params.robot_window, "T_U_max_s": params.user_window_max,
@@ -198,6 +225,7 @@ def passivity_users_experiment(runs: int, seed: int, duration: float = 60.0) -> 
     }
     columns = ["user", "mean |l_y| [m]", "mean |l_y| [m] std", "robot in control [%]", "robot in control [%] std",
                "robot windows", "robot windows std", "worst wheel speed ratio", "worst measured wheel ratio",
+               "worst settled wheel ratio",
                "mean speed ratio", "v_user estimate rmse [m/s]", "driven while standing [m]", "completed [%]"]
     kinds = list(examples)
 

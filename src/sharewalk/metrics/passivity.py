@@ -11,6 +11,9 @@ walker, like the device counters of chapter 5:
 * ``max_measured_wheel_speed_ratio``: the same with the wheel speeds the encoders
   measured (motor lag and noise included) over the simulated user's true speed; the
   user's own turning can push it above 1 in the first motor time constants of a window;
+* ``max_settled_wheel_speed_ratio``: the same once the motors have settled, from
+  :data:`SETTLE_TIME_CONSTANTS` motor time constants after a window opened (the robot
+  window timer ``tau_R``): a walker faster than its user there is the robot's doing;
 * ``mean_speed_ratio``: mean of ``v / v_user`` (walker speed over the user's true
   speed) during robot control (steps where the user walks, ``v_user > 0.05 m/s``);
 * ``speed_estimate_rmse_mps``: RMS error of the robot's ``v_user`` estimate against the
@@ -42,6 +45,9 @@ from .columns import Column, columns_from_rows, largest, mean, optional, ratio, 
 
 FloatArray = NDArray[np.float64]
 
+#: Motor time constants after a robot window opened from which the wheels count as
+#: settled (``max_settled_wheel_speed_ratio``): the first-order lag has covered 95 %.
+SETTLE_TIME_CONSTANTS = 3.0
 #: Below this true user speed [m/s] the speed ratio is not counted (a standing user).
 MIN_WALKING_SPEED = 0.05
 
@@ -50,6 +56,7 @@ class PassivityMetrics:
     """Accumulates the chapter-6 metrics for a batch (see the module docstring)."""
 
     keys = ("robot_time_fraction", "robot_windows", "max_wheel_speed_ratio", "max_measured_wheel_speed_ratio",
+            "max_settled_wheel_speed_ratio",
             "mean_speed_ratio", "speed_estimate_rmse_mps", "robot_distance_user_still_m",
             "robot_windows_user_still", "min_robot_wheel_speed_mps")
 
@@ -61,6 +68,9 @@ class PassivityMetrics:
         self.prev = np.zeros(batch, dtype=bool)
         self.max_ratio = z.copy()
         self.max_measured = z.copy()
+        self.max_settled = z.copy()
+        self.settled_steps = np.zeros(batch, dtype=np.int64)
+        self.settle_time = SETTLE_TIME_CONSTANTS * float(walker.hardware.motor_time_constant)
         self.speed_sum = z.copy()
         self.speed_n = np.zeros(batch, dtype=np.int64)
         self.err_sq = z.copy()
@@ -96,6 +106,11 @@ class PassivityMetrics:
         if enc[0] is not None and enc[1] is not None:
             measured = self.r * np.maximum(enc[0], enc[1]) / safe_user
             self.max_measured = np.where(robot & walking, np.maximum(self.max_measured, measured), self.max_measured)
+            tau_r = sig.get("tau_r")
+            if tau_r is not None:
+                settled = robot & walking & (tau_r >= self.settle_time)
+                self.max_settled = np.where(settled, np.maximum(self.max_settled, measured), self.max_settled)
+                self.settled_steps += settled
         still = robot & ~walking
         self.still_distance += np.where(still, np.abs(motion.v), 0.0)  # times dt in walker_metrics
         counted = robot & walking
@@ -118,6 +133,7 @@ class PassivityMetrics:
             "robot_windows": Column(self.windows[sel].astype(np.int64)),
             "max_wheel_speed_ratio": optional(self.max_ratio[sel].copy(), robot),
             "max_measured_wheel_speed_ratio": optional(self.max_measured[sel].copy(), robot),
+            "max_settled_wheel_speed_ratio": optional(self.max_settled[sel].copy(), self.settled_steps[sel] > 0),
             "mean_speed_ratio": optional(ratio(self.speed_sum[sel], speed_n), speed_n != 0),
             "speed_estimate_rmse_mps": optional(np.sqrt(ratio(self.err_sq[sel], err_n)), err_n != 0),
             "robot_distance_user_still_m": Column(self.still_distance[sel] * step_dt),
@@ -140,6 +156,7 @@ class PassivityMetrics:
             "robot_windows": int(total(cols["robot_windows"])),
             "max_wheel_speed_ratio": largest(get("max_wheel_speed_ratio")),
             "max_measured_wheel_speed_ratio": largest(get("max_measured_wheel_speed_ratio")),
+            "max_settled_wheel_speed_ratio": largest(get("max_settled_wheel_speed_ratio")),
             "mean_speed_ratio": mean(get("mean_speed_ratio")),
             "speed_estimate_rmse_mps": mean(get("speed_estimate_rmse_mps")),
             "robot_distance_user_still_m": float(total(cols["robot_distance_user_still_m"])),
