@@ -113,11 +113,14 @@ def test_theorem_4_in_practice_l_stays_below_critical_distance():
         assert np.max(np.abs(w["l_y"])) < lo + 0.05
 
 
-def test_delay_compensation_predicts_ahead():
-    """(5.9): with a delay the compensated controller decides earlier."""
+@pytest.mark.parametrize("reading", ["smith", "literal"])
+def test_delay_compensation_predicts_ahead(reading):
+    """(5.9): with a delay the compensated controller decides earlier, in either reading
+    (the Smith one is the default; tests/control/test_delay_prediction.py tells them apart)."""
     ideal = run(BrakingGuidance(PATH), duration=30.0, batch=5)
     delayed = run(BrakingGuidance(PATH), duration=30.0, delay=0.1, batch=5)
-    comp = run(BrakingGuidance(PATH, BrakingParams(delay_compensation=0.1)), duration=30.0, delay=0.1, batch=5)
+    comp = run(BrakingGuidance(PATH, BrakingParams(delay_compensation=0.1, delay_prediction=reading)), duration=30.0,
+               delay=0.1, batch=5)
     d = lambda r: r.metrics["mean_abs_attitude_error_deg"]  # noqa: E731
     assert abs(d(comp) - d(ideal)) < abs(d(delayed) - d(ideal))
 

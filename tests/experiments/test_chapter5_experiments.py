@@ -31,12 +31,45 @@ def test_table_5_1_trends(thresholds):
 
 
 @pytest.mark.slow
+def test_table_5_1_trends_with_the_delay_compensated():
+    """Issue 13: with (5.9) in the Smith reading the trends of Table 5.1 hold too, and the
+    narrow band (20 deg) no longer re-triggers: fewer actions and less braking time than
+    uncompensated."""
+    comp = run_experiment("braking-thresholds-compensated", runs=8, seed=0)
+    assert comp.summary["compensation"] == "smith" and comp.summary["delay_compensation_s"] == 0.1
+    rows = comp.rows
+    actions = [r["braking actions"] for r in rows]
+    mean_time = [r["mean braking time [s]"] for r in rows]
+    assert actions[0] > actions[1] > actions[2]
+    assert mean_time[0] < mean_time[1] < mean_time[2]
+    assert comp.summary["trend_actions_fall"] and comp.summary["trend_mean_braking_time_rises"]
+    plain = run_experiment("braking-thresholds", runs=8, seed=0)
+    assert plain.summary["compensation"] == "none"
+    assert rows[0]["braking actions"] < plain.rows[0]["braking actions"]
+    assert rows[0]["braking time [s]"] < plain.rows[0]["braking time [s]"]
+
+
+def test_braking_thresholds_options():
+    from sharewalk.experiments.chapter5 import braking_thresholds
+
+    with pytest.raises(ValueError, match="compensation"):
+        braking_thresholds(1, 0, compensation="exact")
+
+
+@pytest.mark.slow
 def test_delay_compensation_brings_the_delayed_run_closer_to_ideal():
     r = run_experiment("delay-compensation", runs=6, seed=1)
     by = {row["case"]: row for row in r.rows}
     e = {k: v["mean |e_theta| [deg]"] for k, v in by.items()}
     assert abs(e["compensated"] - e["ideal"]) < abs(e["delayed"] - e["ideal"])
     assert by["compensated"]["braking actions"] < by["delayed"]["braking actions"]
+    assert by["compensated"]["prediction"] == "smith" and by["compensated (literal)"]["prediction"] == "literal"
+    # §5.3.2's under- vs overestimated delay: checked and reported, not asserted (it holds
+    # only in part, see the summary's note and issue 13)
+    checks = r.summary["under_vs_over"]
+    assert set(checks) == {"30 %", "50 %"}
+    assert all(isinstance(c["thesis_claim_holds"], bool) for c in checks.values())
+    assert "§5.3.2" in r.summary["under_vs_over_note"]
 
 
 @pytest.mark.slow

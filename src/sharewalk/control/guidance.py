@@ -16,10 +16,27 @@ the path-following performance with the attitude error ``e_theta = theta~ - delt
 * :class:`BrakingHapticGuidance` ``"braking_haptic"``: both automata on the same error,
   with the threshold ordering of §5.4.
 
-Delay compensation (5.9): with ``delay_compensation > 0`` the decisions use ``theta~``
-and ``l_y`` predicted ``delta_tau`` ahead by forward Euler with the measured ``v`` and
-``omega`` held constant. Both the hysteresis and the sign use the predicted error, since
-the brakes act on the walker as it will be when the command lands.
+Delay compensation (5.9): with ``delay_compensation = Delta tau > 0`` the decisions use
+the attitude error predicted ``Delta tau`` ahead, when a command issued now lands. Both
+the hysteresis and the sign use the predicted error. ``delay_prediction`` chooses how the
+prediction treats the commands already in flight:
+
+* ``"literal"``: (5.9) as printed, one forward-Euler step of (2.10) over ``Delta tau``
+  with the measured ``v`` and ``omega`` held constant. Right after a release the measured
+  ``omega`` is still the braking rate ``+-v/R`` for ``Delta tau``, so the prediction
+  overshoots by about ``Delta tau v / R`` (20-30 deg at 1-1.5 m/s) and, with a narrow
+  band ``theta_q2 - theta_q1``, crosses the opposite threshold: the brakes re-trigger.
+* ``"smith"`` (default): a Smith-predictor reading of (5.9). The controller keeps in its
+  state the brake signs it issued during the last ``N = round(Delta tau / dt)`` steps
+  (those still in flight) and integrates (2.10) by forward Euler over ``N`` sub-steps of
+  ``Delta tau / N``, each with the turning rate its pending command produces: ``sigma v /
+  R`` of the braked walker (5.1) where a brake is pending, the user's ``omega`` on free
+  steps. The user's ``omega`` is the measured one when the walker moved freely during the
+  last step, and otherwise (the measurement is the braking rate) the last free
+  measurement, held; ``v`` is held at its measured value, as in (5.9). The curvature is
+  held at ``c(s)`` over the window. The bracelets alone (``"haptic"``) put no brake in
+  flight (and the cues bypass the walker's actuation delay), so their prediction is the
+  literal one.
 """
 
 from __future__ import annotations
@@ -37,7 +54,7 @@ from ..geometry.frenet import advance_abscissa, dynamic_frame_rates, frame_veloc
 from ..geometry.path import Path
 from ..models.geometry import WalkerGeometry
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach
-from .base import Command, ControllerBase, Observation, sanitize
+from .base import Command, ControllerBase, Observation, sanitize, walker_geometry
 from .hybrid import sharp_switch
 from .laws import frame_signals, frame_terms, initial_abscissa
 
@@ -51,6 +68,11 @@ class GuidanceState(NamedTuple):
     ``s`` [m]: dynamic-frame abscissa; ``q``: brakes' logic state (1: robot in control);
     ``sigma``: held brake sign (-1 right wheel blocked, 0 free, +1 left wheel blocked);
     ``p``: bracelets' logic state; ``psi``: bracelet cue (+1 left, -1 right, 0 off).
+
+    Memory of the ``"smith"`` delay prediction (empty otherwise): ``issued`` ``(B, N + 1)``,
+    the brake signs issued at the last ``N + 1`` steps, oldest first (column 0 acted
+    during the last step, columns 1..N are still in flight); ``omega_user`` [rad/s]: the
+    user's angular velocity, last measured while the walker moved freely.
     """
 
     s: FloatArray
@@ -58,6 +80,8 @@ class GuidanceState(NamedTuple):
     sigma: FloatArray
     p: FloatArray
     psi: FloatArray
+    issued: FloatArray
+    omega_user: FloatArray
 
 
 def _frame_param() -> float:
@@ -75,6 +99,16 @@ def _compensation_param() -> float:
                  doc="estimated actuation delay to compensate (0: off)", ge=0.0, le=2.0)
 
 
+#: The readings of the prediction (5.9) over the delay window (see the module docstring).
+DELAY_PREDICTIONS = ("smith", "literal")
+
+
+def _prediction_param() -> str:
+    return param("smith", symbol="", source="(5.9), §5.3.1; Smith-predictor reading chosen (issue 13)",
+                 doc="delay prediction: smith (integrate the brake commands in flight) or literal (one Euler "
+                     "step with the measured omega, as printed)", choices=DELAY_PREDICTIONS)
+
+
 @dataclass(frozen=True, kw_only=True)
 class BrakingParams:
     """Braking guidance (5.2)-(5.4); defaults of the simulations of §5.3.2."""
@@ -90,6 +124,7 @@ class BrakingParams:
     kappa_x: float = _frame_param()
     approach_gain: float = _approach_param()
     delay_compensation: float = _compensation_param()
+    delay_prediction: str = _prediction_param()
 
     def __post_init__(self) -> None:
         validate(self)
@@ -113,6 +148,7 @@ class ChatteringParams:
     kappa_x: float = _frame_param()
     approach_gain: float = _approach_param()
     delay_compensation: float = _compensation_param()
+    delay_prediction: str = _prediction_param()
 
     def __post_init__(self) -> None:
         validate(self)
@@ -167,6 +203,7 @@ class BrakingHapticParams:
     kappa_x: float = _frame_param()
     approach_gain: float = _approach_param()
     delay_compensation: float = _compensation_param()
+    delay_prediction: str = _prediction_param()
 
     def __post_init__(self) -> None:
         validate(self)
@@ -201,21 +238,59 @@ class _ChapterFiveGuidance(ControllerBase):
     cues: tuple[str, ...] = ()
     imposes_omega = False
 
-    def __init__(self, path: Path, params: object) -> None:
+    def __init__(self, path: Path, params: object, geometry: WalkerGeometry | None = None) -> None:
         self.path = path
         self.params = params
         self.approach = TanhApproach(k=params.approach_gain)  # type: ignore[attr-defined]
+        #: R [m] of (5.1): a braked walker turns at sigma v / R (the Smith prediction's model)
+        self.semi_axle = walker_geometry(geometry).semi_axle
+        # strategies without brakes (the bracelets alone) have nothing in flight: literal (5.9);
+        # those with brakes have the delay_prediction parameter
+        self.prediction = params.delay_prediction if "brake" in self.actuators else "literal"  # type: ignore[attr-defined]
+
+    @property
+    def smith(self) -> bool:
+        """Whether decisions use the Smith-predictor reading of (5.9) (module docstring)."""
+        return self.params.delay_compensation > 0.0 and self.prediction == "smith"  # type: ignore[attr-defined]
+
+    def window(self, dt: float) -> int:
+        """``N``: the steps of ``dt`` a command spends in flight, ``round(Delta tau / dt)``, at
+        least 1 while the compensation is on, 0 when it is off or literal."""
+        if not self.smith:
+            return 0
+        return max(1, int(round(self.params.delay_compensation / dt)))  # type: ignore[attr-defined]
 
     def init(self, batch: int, observation: Observation | None = None) -> GuidanceState:
         z = np.zeros(batch)
-        return GuidanceState(initial_abscissa(self.path, batch, observation), z, z, z, z)
+        # the record of issued commands is sized at the first step, when dt is known
+        return GuidanceState(initial_abscissa(self.path, batch, observation), z, z, z, z, np.zeros((batch, 0)), z)
 
-    def _errors(self, state: GuidanceState, obs: Observation):
-        """Frame terms, the frame velocity and the error used for decisions."""
+    def _memory(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[FloatArray, FloatArray]:
+        """The record of issued brake signs, ``(B, N + 1)`` (padded with releases, the
+        commands before the start, or cut to the newest if ``dt`` changed), and the user's
+        angular velocity: measured if the last step was free, else held."""
+        n = self.window(dt) + 1 if self.smith else 0
+        issued = state.issued
+        width = issued.shape[1]
+        if width < n:
+            issued = np.concatenate((np.zeros((issued.shape[0], n - width)), issued), axis=1)
+        elif width > n:
+            issued = issued[:, width - n:]
+        if n == 0:
+            return issued, state.omega_user
+        omega_user = np.where(issued[:, 0] == 0.0, obs.omega, state.omega_user)
+        return issued, omega_user
+
+    def _errors(self, state: GuidanceState, obs: Observation, dt: float):
+        """Frame terms, the frame velocity, the error used for decisions and the memory of
+        the Smith prediction (:meth:`_memory`)."""
         f = frame_terms(self.path, state.s, obs, self.approach)
         s_dot = obs.v * frame_velocity(f.theta_tilde, f.l_x, self.params.kappa_x)  # (4.7)
         tau = self.params.delay_compensation
-        if tau > 0.0:  # (5.9): forward Euler of (2.10) with v and omega held constant
+        issued, omega_user = self._memory(state, obs, dt)
+        if tau > 0.0 and self.smith:
+            decision = self._smith_error(f, obs, issued[:, 1:], omega_user, tau)
+        elif tau > 0.0:  # literal (5.9): forward Euler of (2.10) with v and omega held constant
             _, l_y_dot, theta_dot = dynamic_frame_rates(f.curvature, f.l_x, f.l_y, f.theta_tilde, obs.v, obs.omega,
                                                         s_dot)
             theta_p = f.theta_tilde + theta_dot * tau
@@ -223,13 +298,36 @@ class _ChapterFiveGuidance(ControllerBase):
             decision = wrap_angle(theta_p - self.approach.delta(l_y_p))
         else:
             decision = f.e_theta
-        return f, s_dot, decision
+        return f, s_dot, decision, issued, omega_user
+
+    def _smith_error(self, f, obs: Observation, pending: FloatArray, omega_user: FloatArray,
+                     tau: float) -> FloatArray:
+        """Smith reading of (5.9): Euler sub-steps of (2.10) over the ``N`` pending commands,
+        each turning at ``sigma v / R`` (5.1) if it brakes and at ``omega_user`` if free."""
+        n = pending.shape[1]
+        h = tau / n
+        v = obs.v
+        kappa_x = self.params.kappa_x
+        l_x, l_y, theta = f.l_x, f.l_y, f.theta_tilde
+        braked_rate = v / self.semi_axle
+        for j in range(n):
+            sigma = pending[:, j]
+            omega = np.where(sigma != 0.0, np.sign(sigma) * braked_rate, omega_user)
+            s_dot = v * frame_velocity(theta, l_x, kappa_x)  # (4.7)
+            l_x_dot, l_y_dot, theta_dot = dynamic_frame_rates(f.curvature, l_x, l_y, theta, v, omega, s_dot)
+            l_x, l_y, theta = l_x + h * l_x_dot, l_y + h * l_y_dot, theta + h * theta_dot
+        return wrap_angle(theta - self.approach.delta(l_y))
 
     def _finish(self, state: GuidanceState, f, s_dot: FloatArray, decision: FloatArray, obs: Observation,
                 dt: float, q: FloatArray, sigma: FloatArray, p: FloatArray, psi: FloatArray,
-                valid: NDArray[np.bool_] | None) -> tuple[GuidanceState, Command]:
+                valid: NDArray[np.bool_] | None, issued: FloatArray,
+                omega_user: FloatArray) -> tuple[GuidanceState, Command]:
         if valid is not None:  # an invalid observation releases brakes and bracelets
             q, sigma, p, psi = (np.where(valid, a, 0.0) for a in (q, sigma, p, psi))
+            omega_user = np.where(valid, omega_user, 0.0)
+        if issued.shape[1]:  # record the command now issued (the brake sign the walker will get)
+            brake = sigma if "brake" in self.actuators else np.zeros_like(sigma)
+            issued = np.concatenate((issued[:, 1:], brake[:, None]), axis=1)
         s_next = advance_abscissa(self.path, state.s, s_dot, dt)
         actuators = {}
         if "brake" in self.actuators:
@@ -241,8 +339,8 @@ class _ChapterFiveGuidance(ControllerBase):
         # the robot holds the authority while a brake acts; bracelets leave it to the user.
         # omega is not requested: a braked walker turns at sigma v / R by itself (5.1).
         authority = np.abs(sigma) if "brake" in self.actuators else np.zeros_like(sigma)
-        return GuidanceState(s_next, q, sigma, p, psi), Command(authority=authority, omega=np.zeros_like(sigma),
-                                                                 actuators=actuators, signals=signals)
+        command = Command(authority=authority, omega=np.zeros_like(sigma), actuators=actuators, signals=signals)
+        return GuidanceState(s_next, q, sigma, p, psi, issued, omega_user), command
 
 
 class BrakingGuidance(_ChapterFiveGuidance):
@@ -252,8 +350,7 @@ class BrakingGuidance(_ChapterFiveGuidance):
 
     def __init__(self, path: Path, params: BrakingParams | None = None,
                  geometry: WalkerGeometry | None = None) -> None:
-        del geometry  # the one constructor shape; this strategy needs no walker geometry
-        super().__init__(path, params or BrakingParams())
+        super().__init__(path, params or BrakingParams(), geometry)
 
     @property
     def plot_thresholds(self) -> dict[str, float]:
@@ -262,10 +359,10 @@ class BrakingGuidance(_ChapterFiveGuidance):
     def step(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[GuidanceState, Command]:
         obs, valid = sanitize(obs)
         p = self.params
-        f, s_dot, e = self._errors(state, obs)
+        f, s_dot, e, issued, omega_user = self._errors(state, obs, dt)
         # at a jump sigma+ = -g(e, epsilon_q); in between it is held (zero flow, slip 4)
         q, sigma = sharp_switch(state.q, state.sigma, e, p.theta_q1, p.theta_q2, p.epsilon)
-        return self._finish(state, f, s_dot, e, obs, dt, q, sigma, state.p, state.psi, valid)
+        return self._finish(state, f, s_dot, e, obs, dt, q, sigma, state.p, state.psi, valid, issued, omega_user)
 
 
 class ChatteringBraking(_ChapterFiveGuidance):
@@ -275,14 +372,14 @@ class ChatteringBraking(_ChapterFiveGuidance):
 
     def __init__(self, path: Path, params: ChatteringParams | None = None,
                  geometry: WalkerGeometry | None = None) -> None:
-        del geometry  # the one constructor shape; this strategy needs no walker geometry
-        super().__init__(path, params or ChatteringParams())
+        super().__init__(path, params or ChatteringParams(), geometry)
 
     def step(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[GuidanceState, Command]:
         obs, valid = sanitize(obs)
-        f, s_dot, e = self._errors(state, obs)
+        f, s_dot, e, issued, omega_user = self._errors(state, obs, dt)
         sigma = -np.sign(e)
-        return self._finish(state, f, s_dot, e, obs, dt, np.abs(sigma), sigma, state.p, state.psi, valid)
+        return self._finish(state, f, s_dot, e, obs, dt, np.abs(sigma), sigma, state.p, state.psi, valid, issued,
+                            omega_user)
 
 
 class HapticGuidance(_ChapterFiveGuidance):
@@ -292,8 +389,7 @@ class HapticGuidance(_ChapterFiveGuidance):
 
     def __init__(self, path: Path, params: HapticParams | None = None,
                  geometry: WalkerGeometry | None = None) -> None:
-        del geometry  # the one constructor shape; this strategy needs no walker geometry
-        super().__init__(path, params or HapticParams())
+        super().__init__(path, params or HapticParams(), geometry)
 
     @property
     def plot_thresholds(self) -> dict[str, float]:
@@ -302,9 +398,9 @@ class HapticGuidance(_ChapterFiveGuidance):
     def step(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[GuidanceState, Command]:
         obs, valid = sanitize(obs)
         prm = self.params
-        f, s_dot, e = self._errors(state, obs)
+        f, s_dot, e, issued, omega_user = self._errors(state, obs, dt)
         p, psi = sharp_switch(state.p, state.psi, e, prm.haptic_theta_q1, prm.haptic_theta_q2, prm.epsilon)
-        return self._finish(state, f, s_dot, e, obs, dt, state.q, state.sigma, p, psi, valid)
+        return self._finish(state, f, s_dot, e, obs, dt, state.q, state.sigma, p, psi, valid, issued, omega_user)
 
 
 class BrakingHapticGuidance(_ChapterFiveGuidance):
@@ -315,8 +411,7 @@ class BrakingHapticGuidance(_ChapterFiveGuidance):
 
     def __init__(self, path: Path, params: BrakingHapticParams | None = None,
                  geometry: WalkerGeometry | None = None) -> None:
-        del geometry  # the one constructor shape; this strategy needs no walker geometry
-        super().__init__(path, params or BrakingHapticParams())
+        super().__init__(path, params or BrakingHapticParams(), geometry)
 
     @property
     def plot_thresholds(self) -> dict[str, float]:
@@ -327,7 +422,7 @@ class BrakingHapticGuidance(_ChapterFiveGuidance):
     def step(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[GuidanceState, Command]:
         obs, valid = sanitize(obs)
         prm = self.params
-        f, s_dot, e = self._errors(state, obs)
+        f, s_dot, e, issued, omega_user = self._errors(state, obs, dt)
         q, sigma = sharp_switch(state.q, state.sigma, e, prm.theta_q1, prm.theta_q2, prm.epsilon)
         p, psi = sharp_switch(state.p, state.psi, e, prm.haptic_theta_q1, prm.haptic_theta_q2, prm.epsilon)
-        return self._finish(state, f, s_dot, e, obs, dt, q, sigma, p, psi, valid)
+        return self._finish(state, f, s_dot, e, obs, dt, q, sigma, p, psi, valid, issued, omega_user)

@@ -63,17 +63,35 @@ def _stat_row(result: Result, keys: dict[str, str]) -> dict[str, Any]:
     return row
 
 
+#: The readings of the delay compensation an experiment can use: ``"none"`` (no
+#: compensation) or a :data:`~sharewalk.control.guidance.DELAY_PREDICTIONS` reading of (5.9).
+COMPENSATIONS = ("none", "smith", "literal")
+
+
+def _braking_params(q2_deg: float, compensation: str, estimate_s: float) -> BrakingParams:
+    if compensation not in COMPENSATIONS:
+        raise ValueError(f"compensation: expected one of {list(COMPENSATIONS)}, got {compensation!r}")
+    if compensation == "none":
+        return BrakingParams(theta_q1=D(5), theta_q2=D(q2_deg))
+    return BrakingParams(theta_q1=D(5), theta_q2=D(q2_deg), delay_compensation=estimate_s,
+                         delay_prediction=compensation)
+
+
 @register("braking-thresholds", "Braking guidance for three upper thresholds (Table 5.1, Fig 5.9)",
           "Table 5.1 and Fig 5.9", default_runs=30)
-def braking_thresholds(runs: int, seed: int) -> ExperimentResult:
-    """theta_q1 = 5 deg, theta_q2 in {20, 30, 40} deg, a 100 ms actuation delay without
-    compensation, the oscillating, drifting user of §5.3.2, ``runs`` seeds per threshold.
+def braking_thresholds(runs: int, seed: int, delay_s: float = DELAY_S, compensation: str = "none",
+                       name: str = "braking-thresholds") -> ExperimentResult:
+    """theta_q1 = 5 deg, theta_q2 in {20, 30, 40} deg, a ``delay_s`` (100 ms) actuation
+    delay, the oscillating, drifting user of §5.3.2, ``runs`` seeds per threshold.
 
-    Compensation (5.9) is left off here: it predicts with the measured omega, which right
-    after a release is still the braking rate v/R for the delay, so it shifts the
-    predicted error by about Delta tau v / R (20-30 deg at 1-1.5 m/s); with theta_q2 -
-    theta_q1 = 15 deg that shift spans the whole hysteresis band and re-triggers the
-    brakes (see the closing note of this experiment and ``delay-compensation``)."""
+    ``compensation``: ``"none"`` (the registered ``braking-thresholds``), ``"smith"`` (the
+    registered ``braking-thresholds-compensated``: (5.9) over the brake commands in
+    flight, with the delay estimated right) or ``"literal"`` ((5.9) as printed, with the
+    measured omega). The literal reading predicts with the measured omega, which right
+    after a release is still the braking rate v/R for the delay, so it shifts the predicted
+    error by about Delta tau v / R (20-30 deg at 1-1.5 m/s); with theta_q2 - theta_q1 =
+    15 deg that shift spans the whole hysteresis band and re-triggers the brakes (issue 13;
+    see ``sharewalk.control.guidance``)."""
     path = Path.from_waypoints(FIG_5_7_WAYPOINTS)
     approach = TanhApproach(k=0.5)
     rows, results = [], {}
@@ -81,8 +99,8 @@ def braking_thresholds(runs: int, seed: int) -> ExperimentResult:
             "mean braking time [s]": "mean_braking_time_s", "mean |l| [m]": "mean_abs_lateral_error_m",
             "max |l| [m]": "max_abs_lateral_error_m"}
     for q2 in (20, 30, 40):
-        params = BrakingParams(theta_q1=D(5), theta_q2=D(q2))
-        r = _braking_batch(path, params, runs, seed, DELAY_S)
+        params = _braking_params(q2, compensation, delay_s)
+        r = _braking_batch(path, params, runs, seed, delay_s)
         results[q2] = r
         row = {"theta_q2 [deg]": q2, "l_o [m]": approach.critical_distance(D(q2))}
         row.update(_stat_row(r, keys))
@@ -99,8 +117,9 @@ def braking_thresholds(runs: int, seed: int) -> ExperimentResult:
         "trend_mean_braking_time_rises": bool(mean_time[0] < mean_time[1] < mean_time[2]),
         "path_waypoints_m": [list(p) for p in FIG_5_7_WAYPOINTS],
         "initial_pose": [1.3, 8.0, 0.0],
-        "delay_s": DELAY_S,
-        "delay_compensation_s": 0.0,
+        "delay_s": delay_s,
+        "compensation": compensation,
+        "delay_compensation_s": 0.0 if compensation == "none" else delay_s,
     }
 
     def figure():
@@ -108,41 +127,92 @@ def braking_thresholds(runs: int, seed: int) -> ExperimentResult:
         return plot_lateral_with_critical_distances(
             {f"theta_q2 = {q2} deg": (results[q2].walker(0), approach.critical_distance(D(q2))) for q2 in results})
 
-    return ExperimentResult("braking-thresholds", "Braking guidance for theta_q2 in {20, 30, 40} deg", rows, columns,
-                            summary, {"lateral_error": figure})
+    title = "Braking guidance for theta_q2 in {20, 30, 40} deg"
+    if compensation != "none":
+        title += f", delay compensated ({compensation})"
+    return ExperimentResult(name, title, rows, columns, summary, {"lateral_error": figure})
+
+
+@register("braking-thresholds-compensated", "Table 5.1 with the 100 ms delay compensated by (5.9) (Smith reading)",
+          "Table 5.1 and Fig 5.9 (compensated)", default_runs=30)
+def braking_thresholds_compensated(runs: int, seed: int) -> ExperimentResult:
+    """:func:`braking_thresholds` with ``compensation="smith"`` (the experiment CLI takes no
+    options, so the variant is a registered experiment of its own)."""
+    return braking_thresholds(runs, seed, compensation="smith", name="braking-thresholds-compensated")
+
+
+#: Cases of ``delay-compensation``: name -> (actual delay [s], estimated delay [s], reading).
+DELAY_CASES = {
+    "ideal": (0.0, 0.0, "none"),
+    "delayed": (DELAY_S, 0.0, "none"),
+    "compensated": (DELAY_S, DELAY_S, "smith"),
+    "compensated (literal)": (DELAY_S, DELAY_S, "literal"),
+    "underestimated (-30 %)": (DELAY_S, 0.7 * DELAY_S, "smith"),
+    "overestimated (+30 %)": (DELAY_S, 1.3 * DELAY_S, "smith"),
+    "underestimated (-50 %)": (DELAY_S, 0.5 * DELAY_S, "smith"),
+    "overestimated (+50 %)": (DELAY_S, 1.5 * DELAY_S, "smith"),
+}
+
+
+def _under_vs_over_note(checks: dict[str, dict[str, bool]]) -> str:
+    claim = ("§5.3.2: underestimating the delay gives fewer braking actions of longer duration than "
+             "overestimating it. ")
+    if all(c["thesis_claim_holds"] for c in checks.values()):
+        return claim + "Reproduced at every margin tried."
+    failed = ", ".join(f"{m} ({', '.join(k for k in ('fewer_actions', 'longer_mean_braking') if not c[k])} "
+                       "fails)" for m, c in checks.items() if not c["thesis_claim_holds"])
+    return (claim + f"Not reproduced at every margin: {failed}. An overestimated delay counts commands that "
+            "already acted as still in flight, predicts turning that does not happen and can re-trigger long "
+            "brakings.")
 
 
 @register("delay-compensation", "Ideal, delayed and compensated braking guidance (Fig 5.7)", "Fig 5.7",
           default_runs=30)
 def delay_compensation(runs: int, seed: int) -> ExperimentResult:
     """theta_q1 = 5 deg, theta_q2 = 40 deg (§5.3.2): no delay; a 100 ms delay; the same
-    delay compensated by (5.9)."""
+    delay compensated by (5.9), in the Smith reading (the default) and the literal one; and
+    the delay under- and overestimated by 30 % and 50 % (Smith reading).
+
+    §5.3.2 reports that underestimating the delay gives fewer braking actions of longer
+    duration than overestimating it; the summary checks both halves of that claim for each
+    pair (``under_vs_over``)."""
     path = Path.from_waypoints(FIG_5_7_WAYPOINTS)
-    configs = {"ideal": (0.0, 0.0), "delayed": (DELAY_S, 0.0), "compensated": (DELAY_S, DELAY_S)}
     rows, results = [], {}
     keys = {"mean |l| [m]": "mean_abs_lateral_error_m", "max |l| [m]": "max_abs_lateral_error_m",
-            "braking actions": "braking_actions", "mean |e_theta| [deg]": "mean_abs_attitude_error_deg"}
-    for name, (delay, comp) in configs.items():
-        params = BrakingParams(theta_q1=D(5), theta_q2=D(40), delay_compensation=comp)
-        r = _braking_batch(path, params, runs, seed, delay)
+            "braking actions": "braking_actions", "braking time [s]": "braking_time_s",
+            "mean braking time [s]": "mean_braking_time_s", "mean |e_theta| [deg]": "mean_abs_attitude_error_deg"}
+    for name, (delay, comp, reading) in DELAY_CASES.items():
+        r = _braking_batch(path, _braking_params(40, reading, comp), runs, seed, delay)
         results[name] = r
-        rows.append({"case": name, "delay [s]": delay, "compensation [s]": comp, **_stat_row(r, keys)})
-    dist = {r["case"]: r["mean |e_theta| [deg]"] for r in rows}
-    lat = {r["case"]: r["mean |l| [m]"] for r in rows}
+        rows.append({"case": name, "delay [s]": delay, "compensation [s]": comp, "prediction": reading,
+                     **_stat_row(r, keys)})
+    by = {r["case"]: r for r in rows}
+    dist = {k: r["mean |e_theta| [deg]"] for k, r in by.items()}
+    lat = {k: r["mean |l| [m]"] for k, r in by.items()}
+    under_vs_over = {}
+    for pct in (30, 50):
+        under, over = by[f"underestimated (-{pct} %)"], by[f"overestimated (+{pct} %)"]
+        fewer = under["braking actions"] < over["braking actions"]
+        longer = under["mean braking time [s]"] > over["mean braking time [s]"]
+        under_vs_over[f"{pct} %"] = {"fewer_actions": bool(fewer), "longer_mean_braking": bool(longer),
+                                     "thesis_claim_holds": bool(fewer and longer)}
     summary = {
         "compensated_closer_to_ideal_attitude": bool(abs(dist["compensated"] - dist["ideal"])
                                                      < abs(dist["delayed"] - dist["ideal"])),
         "compensated_closer_to_ideal_lateral": bool(abs(lat["compensated"] - lat["ideal"])
                                                     < abs(lat["delayed"] - lat["ideal"])),
         "effective_delay_s": results["delayed"].info["effective_delay_s"],
+        "under_vs_over": under_vs_over,
+        "under_vs_over_note": _under_vs_over_note(under_vs_over),
     }
-    columns = ["case", "delay [s]", "compensation [s]", "mean |l| [m]", "mean |l| [m] std", "max |l| [m]",
-               "max |l| [m] std", "braking actions", "braking actions std", "mean |e_theta| [deg]",
-               "mean |e_theta| [deg] std"]
+    columns = ["case", "delay [s]", "compensation [s]", "prediction", "mean |l| [m]", "mean |l| [m] std",
+               "max |l| [m]", "max |l| [m] std", "braking actions", "braking actions std", "braking time [s]",
+               "mean braking time [s]", "mean |e_theta| [deg]", "mean |e_theta| [deg] std"]
+    shown = ("ideal", "delayed", "compensated")
 
     def figure():
         from ..viz.experiments import plot_trajectories_with_excerpt
-        return plot_trajectories_with_excerpt(path, {n: r.walker(0) for n, r in results.items()}, excerpt_m=8.0)
+        return plot_trajectories_with_excerpt(path, {n: results[n].walker(0) for n in shown}, excerpt_m=8.0)
 
     return ExperimentResult("delay-compensation", "Ideal, delayed (100 ms) and compensated braking", rows, columns,
                             summary, {"trajectories": figure})
