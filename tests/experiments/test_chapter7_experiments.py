@@ -42,18 +42,40 @@ def test_users_figures(users, tmp_path):
 
 def test_steering_singularity():
     """§7.6.1: while the user stands still, phi_d stays bounded while phi_1 goes to 90 deg
-    (and phi_2 to its 45 deg saturation); after the restart the proposed law deviates
-    least from the path."""
+    (and phi_2 to its 45 deg saturation); after a one-step restart the proposed law
+    deviates least from the path. With a 0.5 m/s^2 stop and restart the phi_1/phi_2
+    penalty is negligible, and the standstill steering friction (below or above the
+    motors' torque) does not bring it back (what the summary says is not reproduced)."""
     res = EXPERIMENTS["steering-singularity"].run(runs=1, seed=0, duration=19.0)
-    by = {r["steering"]: r for r in res.rows}
-    assert by["phi_d"]["max |phi_ref| in the stop [deg]"] < 5.0
-    assert by["phi_1"]["max |phi_ref| in the stop [deg]"] == pytest.approx(90.0, abs=1.0)
-    assert by["phi_2"]["max |phi_ref| in the stop [deg]"] == pytest.approx(45.0, abs=0.5)
-    assert by["phi_1"]["max |phi| in the stop [deg]"] > 55.0  # the wheel is at its stop
+    by = {(r["restart"], r["steering"]): r for r in res.rows}
+    step, gradual = "one-step restart", "0.5 m/s^2 restart"
+    below, above = (f"0.5 m/s^2 restart, standstill friction {t} N m" for t in (5, 12))
+    assert {v for v, _ in by} == {step, gradual, below, above}
+    for variant in (step, gradual, below, above):
+        assert by[variant, "phi_d"]["max |phi_ref| in the stop [deg]"] < 1.0
+        assert by[variant, "phi_1"]["max |phi_ref| in the stop [deg]"] == pytest.approx(90.0, abs=1.0)
+        assert by[variant, "phi_2"]["max |phi_ref| in the stop [deg]"] == pytest.approx(45.0, abs=0.5)
+        assert by[variant, "phi_1"]["backwards after restart [m]"] == 0.0  # never back, unlike Fig 7.10
+    # the wheel at its end stop (60 deg), not beyond, without or with a friction the motors overcome
+    for variant in (step, gradual, below):
+        assert by[variant, "phi_1"]["max |phi| in the stop [deg]"] == pytest.approx(60.0, abs=0.01)
+    assert by[above, "phi_1"]["max |phi| in the stop [deg]"] < 10.0  # stuck near straight
     extra = {k: r["extra |l_y| after restart [m]"] for k, r in by.items()}
-    assert extra["phi_d"] < extra["phi_2"] < extra["phi_1"]
-    assert res.summary["phi_d_bounded_in_stop"] and res.summary["phi_1_near_90_in_stop"]
-    assert res.summary["phi_d_deviates_least"]
+    e_theta = {k: r["max |e_theta| after restart [deg]"] for k, r in by.items()}
+    # one-step restart: centimetres and degrees, phi_d least
+    assert extra[step, "phi_d"] < 0.001 < 0.02 < extra[step, "phi_2"] < extra[step, "phi_1"]
+    assert e_theta[step, "phi_d"] < 0.1 < 3.0 < e_theta[step, "phi_2"] < e_theta[step, "phi_1"]
+    # 0.5 m/s^2: below 1 mm and 0.5 deg, with and without the standstill friction
+    for variant in (gradual, below, above):
+        for law in ("phi_1", "phi_2"):
+            assert extra[variant, law] < 0.001 and e_theta[variant, law] < 0.5
+    s = res.summary
+    assert s["phi_d_bounded_in_stop"] and s["phi_1_near_90_in_stop"] and s["phi_d_deviates_least"]
+    assert s["penalty_only_with_one_step_restart"] and not s["standstill_friction_restores_penalty"]
+    assert s["extra_l_y_after_restart_m"][step]["phi_1"] == pytest.approx(extra[step, "phi_1"], abs=1e-5)
+    assert s["velocity_mode_torque_per_wheel_nm"] == pytest.approx(9.36)
+    assert 5.0 < s["velocity_mode_torque_per_wheel_nm"] < 12.0  # the two frictions straddle it
+    assert s["reproduced"] and s["not_reproduced"]
 
 
 def test_cooperation_index():

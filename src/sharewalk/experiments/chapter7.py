@@ -19,7 +19,7 @@ import numpy as np
 from ..control.steering_experiments import PositionSteering, SingularSteering, SingularSteeringParams
 from ..control.stiffness import RigidSteering, StiffnessParams, VariableStiffness
 from ..geometry.path import Path
-from ..models.walkers import FrontSteeringWalker
+from ..models.walkers import FrontSteeringHardware, FrontSteeringWalker
 from ..sim.loop import SimSettings, simulate_walkers
 from ..sim.result import Result
 from ..users.speed import OscillatingSpeed, StopAndGo
@@ -136,12 +136,26 @@ def stiffness_users(runs: int, seed: int, duration: float = 40.0) -> ExperimentR
 SINGULARITY_PATH = ((0.0, 0.0), (30.0, 0.0))
 SINGULARITY_POSE = (0.0, 0.5, 0.0)
 #: The stop: (distance walked [m], duration [s]); at 0.8 m/s the user stops at t = 7.5 s,
-#: when every steering law has brought the walker close to the path, and restarts at once
-#: (as the testers of §7.6.1 pushed on). With a gradual restart (``acceleration`` 0.5
-#: m/s^2) the fast steering motors turn phi_1 back before the walker has moved and the
-#: extra deviation nearly vanishes (about 1 mm).
+#: when every steering law has brought the walker close to the path.
 SINGULARITY_STOP = (6.0, 5.0)
+#: The one-step stop and restart (0 <-> 0.8 m/s in one 7 ms step, as the testers of §7.6.1
+#: pushed on): the run of Fig 7.10 and of the summary's flags.
 SINGULARITY_SPEED = StopAndGo(mean=0.8, stops=(SINGULARITY_STOP,))
+#: A person's stop and restart (chosen): 0.5 m/s^2 both ways, also at the start.
+SINGULARITY_GRADUAL_SPEED = StopAndGo(mean=0.8, stops=(SINGULARITY_STOP,), acceleration=0.5, deceleration=0.5)
+#: Standstill steering friction of each front wheel [N m] tried (chosen): below and above
+#: what a velocity-mode drive can give (10 A x 0.936 N m/A, about 9.4 N m per wheel).
+SINGULARITY_STANDSTILL_FRICTION = (5.0, 12.0)
+#: The variants of the experiment: label -> (speed profile, standstill friction [N m]).
+SINGULARITY_VARIANTS = {
+    "one-step restart": (SINGULARITY_SPEED, 0.0),
+    "0.5 m/s^2 restart": (SINGULARITY_GRADUAL_SPEED, 0.0),
+    **{f"0.5 m/s^2 restart, standstill friction {t:g} N m": (SINGULARITY_GRADUAL_SPEED, t)
+       for t in SINGULARITY_STANDSTILL_FRICTION},
+}
+#: Extra |l_y| after the restart [m] below which a penalty is called negligible (2 mm,
+#: chosen: a few percent of the 47 mm of the one-step restart).
+SINGULARITY_NEGLIGIBLE = 0.002
 
 
 def singularity_controllers(path: Path, d: float) -> dict[str, Any]:
@@ -155,70 +169,130 @@ def singularity_controllers(path: Path, d: float) -> dict[str, Any]:
     }
 
 
+def _singularity_row(w: dict[str, np.ndarray], stop: float) -> dict[str, Any]:
+    t = w["t"]
+    t0 = float(t[np.argmax(w["v"] <= 0.0)])  # the stop
+    during = (t >= t0 + 0.5) & (t < t0 + stop)
+    after = (t >= t0 + stop) & (t < t0 + stop + 6.0)
+    s = w["s"]
+    row = {
+        "max |phi_ref| in the stop [deg]": float(np.degrees(np.max(np.abs(w["ctrl.phi_ref"][during])))),
+        "max |phi| in the stop [deg]": float(np.degrees(np.max(np.abs(w["phi"][during])))),
+        "max |l_y| after restart [m]": float(np.max(np.abs(w["l_y"][after]))),
+        "mean |l_y| after restart [m]": float(np.mean(np.abs(w["l_y"][after]))),
+        "max |e_theta| after restart [deg]": float(np.degrees(np.max(np.abs(w["e_theta"][after])))),
+        "backwards after restart [m]": float(max(0.0, s[after][0] - np.min(s[after]))) if after.any() else 0.0,
+        "l_y at the stop [m]": float(w["l_y"][during][0]),
+        "t stop [s]": t0,
+    }
+    row["extra |l_y| after restart [m]"] = row["max |l_y| after restart [m]"] - abs(row["l_y at the stop [m]"])
+    return row
+
+
 @register("steering-singularity", "Steering singularity at a stop: phi_d against phi_1 and phi_2 (Fig 7.10)",
           "Fig 7.10", default_runs=1)
 def steering_singularity(runs: int, seed: int, duration: float = 22.0) -> ExperimentResult:
     """§7.6.1: a straight path, the walker starts 0.5 m beside it, the user walks at
-    0.8 m/s, stops after 6 m for 5 s and restarts (:data:`SINGULARITY_SPEED`), without
-    steering (no torque on the column). Reported: the commanded and actual steering
-    angles during the stop, and the lateral deviation in the 6 s after the restart, also
-    relative to the deviation at the stop."""
+    0.8 m/s, stops after 6 m for 5 s and restarts, without steering (no torque on the
+    column). Variants (:data:`SINGULARITY_VARIANTS`): the one-step stop and restart
+    (:data:`SINGULARITY_SPEED`), a 0.5 m/s^2 stop and restart
+    (:data:`SINGULARITY_GRADUAL_SPEED`), and the latter with the standstill steering
+    friction of the front wheels (``FrontSteeringHardware.standstill_friction``) below and
+    above the motors' torque. The wheel angle beyond the end stops is not reachable: the
+    motors clamp the virtual angle at ``max_steering`` (60 deg; inner wheel 80.9 deg, outer
+    45.2 deg) with an inelastic stop. Reported per variant and steering law: the commanded
+    and actual steering angles during the stop, and the deviation (``l_y``, ``e_theta``)
+    in the 6 s after the restart, also relative to the deviation at the stop; the
+    summary states what of Fig 7.10 is and is not reproduced."""
     path = Path.from_waypoints(SINGULARITY_PATH)
-    walker = FrontSteeringWalker()
-    d = walker.geometry.front_distance
-    user = SimulatedUser(path, SINGULARITY_SPEED, SteerTorqueConstant(torque_nm=0.0))
-    rows, results = [], {}
-    for label, ctrl in singularity_controllers(path, d).items():
-        r = simulate_walkers(path, walker, user, ctrl, np.tile(SINGULARITY_POSE, (max(runs, 1), 1)),
-                             SimSettings(duration=duration), seed=seed, info={"strategy": label})
-        results[label] = r
-        w = r.walker(0)
-        t = w["t"]
-        still = w["v"] <= 0.0
-        t0 = float(t[np.argmax(still)])  # the stop
-        stop = SINGULARITY_STOP[1]
-        during = (t >= t0 + 0.5) & (t < t0 + stop)
-        after = (t >= t0 + stop) & (t < t0 + stop + 6.0)
-        s = w["s"]
-        rows.append({
-            "steering": label,
-            "max |phi_ref| in the stop [deg]": float(np.degrees(np.max(np.abs(w["ctrl.phi_ref"][during])))),
-            "max |phi| in the stop [deg]": float(np.degrees(np.max(np.abs(w["phi"][during])))),
-            "max |l_y| after restart [m]": float(np.max(np.abs(w["l_y"][after]))),
-            "mean |l_y| after restart [m]": float(np.mean(np.abs(w["l_y"][after]))),
-            "backwards after restart [m]": float(max(0.0, s[after][0] - np.min(s[after]))) if after.any() else 0.0,
-            "l_y at the stop [m]": float(w["l_y"][during][0]),
-            "t stop [s]": t0,
-        })
-        rows[-1]["extra |l_y| after restart [m]"] = (rows[-1]["max |l_y| after restart [m]"]
-                                                     - abs(rows[-1]["l_y at the stop [m]"]))
-    by = {r["steering"]: r for r in rows}
+    stop = SINGULARITY_STOP[1]
+    rows, logs = [], {}
+    for variant, (speed, friction) in SINGULARITY_VARIANTS.items():
+        walker = FrontSteeringWalker(hardware=FrontSteeringHardware(standstill_friction=friction))
+        d = walker.geometry.front_distance
+        user = SimulatedUser(path, speed, SteerTorqueConstant(torque_nm=0.0))
+        for label, ctrl in singularity_controllers(path, d).items():
+            r = simulate_walkers(path, walker, user, ctrl, np.tile(SINGULARITY_POSE, (max(runs, 1), 1)),
+                                 SimSettings(duration=duration), seed=seed, info={"strategy": label})
+            logs[variant, label] = r.walker(0)
+            rows.append({"restart": variant, "steering": label, **_singularity_row(logs[variant, label], stop)})
+    by = {(r["restart"], r["steering"]): r for r in rows}
+    step, gradual = "one-step restart", "0.5 m/s^2 restart"
+    frictions = [v for v in SINGULARITY_VARIANTS if "friction" in v]
+
+    def extra(variant: str, law: str) -> float:
+        return by[variant, law]["extra |l_y| after restart [m]"]
+
+    def penalty(variant: str) -> dict[str, float]:
+        return {law: round(extra(variant, law), 5) for law in ("phi_d", "phi_1", "phi_2")}
+
+    def e_theta(variant: str) -> dict[str, float]:
+        return {law: round(by[variant, law]["max |e_theta| after restart [deg]"], 3)
+                for law in ("phi_d", "phi_1", "phi_2")}
+
+    friction_free = FrontSteeringWalker().hardware.motor
     summary = {
-        "phi_d_bounded_in_stop": bool(by["phi_d"]["max |phi_ref| in the stop [deg]"] < 45.0),
-        "phi_1_near_90_in_stop": bool(by["phi_1"]["max |phi_ref| in the stop [deg]"] > 85.0),
-        "phi_d_deviates_least": bool(by["phi_d"]["extra |l_y| after restart [m]"]
-                                     < min(by["phi_1"]["extra |l_y| after restart [m]"],
-                                           by["phi_2"]["extra |l_y| after restart [m]"])),
+        # the run of Fig 7.10, one-step restart
+        "phi_d_bounded_in_stop": bool(by[step, "phi_d"]["max |phi_ref| in the stop [deg]"] < 45.0),
+        "phi_1_near_90_in_stop": bool(by[step, "phi_1"]["max |phi_ref| in the stop [deg]"] > 85.0),
+        "phi_d_deviates_least": bool(extra(step, "phi_d") < min(extra(step, "phi_1"), extra(step, "phi_2"))),
+        # every variant
+        "extra_l_y_after_restart_m": {v: penalty(v) for v in SINGULARITY_VARIANTS},
+        "max_e_theta_after_restart_deg": {v: e_theta(v) for v in SINGULARITY_VARIANTS},
+        "max_phi_in_stop_deg": {v: {law: round(by[v, law]["max |phi| in the stop [deg]"], 2)
+                                    for law in ("phi_d", "phi_1", "phi_2")} for v in SINGULARITY_VARIANTS},
+        "penalty_only_with_one_step_restart": bool(
+            min(extra(step, "phi_1"), extra(step, "phi_2")) > 10 * SINGULARITY_NEGLIGIBLE
+            and all(max(extra(v, "phi_1"), extra(v, "phi_2")) < SINGULARITY_NEGLIGIBLE
+                    for v in SINGULARITY_VARIANTS if v != step)),
+        "standstill_friction_restores_penalty": bool(
+            any(max(extra(v, "phi_1"), extra(v, "phi_2")) >= SINGULARITY_NEGLIGIBLE for v in frictions)),
+        "negligible_extra_l_y_m": SINGULARITY_NEGLIGIBLE,
+        "reproduced": [
+            "phi_d of (7.11) stays bounded (< 1 deg) while the user stands still; phi_1 is commanded to 90 deg "
+            "and phi_2 to its 45 deg saturation",
+            "with the one-step restart, phi_1 and then phi_2 deviate from the path after the restart and phi_d "
+            "does not (extra |l_y| and |e_theta| in extra_l_y_after_restart_m and max_e_theta_after_restart_deg)",
+        ],
+        "not_reproduced": [
+            "with a person's 0.5 m/s^2 stop and restart the phi_1 and phi_2 penalty is below 1 mm of |l_y| and "
+            "0.5 deg of |e_theta|: the steering motors (up to 9.4 N m per wheel) turn the wheels back from the "
+            "end stop before the walker has moved; the centimetres of Fig 7.10 appear only with the one-step "
+            "restart",
+            "the standstill friction does not bring the penalty back: below the motors' torque (5 N m) they "
+            "still turn the wheels to the end stop during the stop and back at the restart; above it (12 N m) "
+            "the wheels stay near straight during the stop (no penalty at all)",
+            "the wheel turned beyond 90 deg by the ground and the walker moving back (s decreasing) when pushed: "
+            "the end stops clamp the virtual angle at 60 deg (inner wheel 80.9 deg) and the walker only moves "
+            "forward ('backwards after restart' is 0)",
+        ],
         "stop_m_s": list(SINGULARITY_STOP), "restart_acceleration_mps2": SINGULARITY_SPEED.acceleration,
+        "gradual_acceleration_mps2": SINGULARITY_GRADUAL_SPEED.acceleration,
+        "gradual_deceleration_mps2": SINGULARITY_GRADUAL_SPEED.deceleration,
+        "standstill_friction_nm": list(SINGULARITY_STANDSTILL_FRICTION),
+        "velocity_mode_torque_per_wheel_nm": friction_free.velocity_current_limit * friction_free.torque_per_amp,
         "initial_pose": list(SINGULARITY_POSE),
-        "max_steering_deg": math.degrees(walker.geometry.max_steering),
+        "max_steering_deg": math.degrees(FrontSteeringWalker().geometry.max_steering),
     }
-    columns = ["steering", "t stop [s]", "l_y at the stop [m]", "max |phi_ref| in the stop [deg]",
+    columns = ["restart", "steering", "t stop [s]", "l_y at the stop [m]", "max |phi_ref| in the stop [deg]",
                "max |phi| in the stop [deg]", "max |l_y| after restart [m]", "extra |l_y| after restart [m]",
-               "mean |l_y| after restart [m]", "backwards after restart [m]"]
-    t_stop = rows[0]["t stop [s]"]
+               "mean |l_y| after restart [m]", "max |e_theta| after restart [deg]", "backwards after restart [m]"]
 
-    def trajectories():
+    def runs_of(variant: str) -> dict[str, dict[str, np.ndarray]]:
+        return {law: w for (v, law), w in logs.items() if v == variant}
+
+    def trajectories(variant: str = step):
         from ..viz.experiments import plot_overlaid_trajectories
-        return plot_overlaid_trajectories(path, {n: r.walker(0) for n, r in results.items()}, start=SINGULARITY_POSE)
+        return plot_overlaid_trajectories(path, runs_of(variant), start=SINGULARITY_POSE)
 
-    def angles():
+    def angles(variant: str = step):
         from ..viz.steering import plot_reference_angles
-        return plot_reference_angles({n: r.walker(0) for n, r in results.items()},
-                                     stop=(t_stop, SINGULARITY_STOP[1]))
+        return plot_reference_angles(runs_of(variant), stop=(by[variant, "phi_d"]["t stop [s]"], stop))
 
     return ExperimentResult("steering-singularity", "Steering singularity at a stop (§7.6.1)", rows, columns, summary,
-                            {"trajectories": trajectories, "steering": angles})
+                            {"trajectories": trajectories, "steering": angles,
+                             "trajectories_gradual": lambda: trajectories(gradual),
+                             "steering_gradual": lambda: angles(gradual)})
 
 
 #: Table 7.1 of the thesis: cooperation index [A^-2] of three uncooperative and three

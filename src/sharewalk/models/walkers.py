@@ -309,9 +309,28 @@ class FrontSteeringHardware:
                                  "given steering angle)", doc="steering-angle loop of strategies that ask for an "
                                  "angle or a curvature: rate = gain (phi_ref - phi), velocity tracking (plausible "
                                  "range chosen)", gt=0.0, le=200.0)
+    standstill_friction: float = param(0.0, unit="N m", symbol="T_0", source="chosen (§7.6.1: 'the steering "
+                                       "wheels cannot be instantaneously turned'); 0 = none, the default",
+                                       doc="extra Coulomb steering torque of each front wheel while the walker "
+                                           "stands still: a tyre that does not roll scrubs on the floor when "
+                                           "steered. It fades linearly with the forward speed, T_0 (1 - |v| / "
+                                           "v_0) for |v| < v_0, and adds to the motors' coulomb_friction "
+                                           "(plausible range chosen)", ge=0.0, le=50.0)
+    standstill_speed: float = param(0.1, unit="m/s", symbol="v_0", source="chosen",
+                                    doc="forward speed at which the standstill friction has faded out "
+                                        "(plausible range chosen)", gt=0.0, le=3.0)
 
     def __post_init__(self) -> None:
         validate(self)
+
+    def standstill_torque(self, v: FloatArray) -> FloatArray:
+        """The extra Coulomb steering torque of each wheel [N m] at forward speeds ``v`` [m/s]."""
+        return self.standstill_friction * np.clip(1.0 - np.abs(v) / self.standstill_speed, 0.0, 1.0)
+
+
+#: Levels of the standstill friction per unit of ``standstill_friction``: the torque is
+#: rounded to 1/``_STANDSTILL_LEVELS`` of it (one set of motor constants per level).
+_STANDSTILL_LEVELS = 100
 
 
 class FrontSteeringState(NamedTuple):
@@ -346,7 +365,11 @@ class FrontSteeringWalker(Walker):
       ``phi_ref = atan(d c)``, tracked in velocity mode by ``position_gain``;
     * without authority: torque mode with no torque (the motors are passive).
 
-    The yaw rate is ``v tan(phi) / d`` with the mean steering angle over the step.
+    The yaw rate is ``v tan(phi) / d`` with the mean steering angle over the step. The
+    virtual angle stops at the motors' inelastic end stops ``|phi| <= max_steering``: an
+    angle beyond them is not reachable. With ``standstill_friction`` > 0 (default 0) the
+    wheels of a still walker steer only against that extra friction torque
+    (:meth:`FrontSteeringHardware.standstill_torque`).
     Logged: ``phi``, ``phi_left``/``phi_right`` (2.4), ``phi_rate``, the measured motor
     q-currents ``i_right``/``i_left`` [A] (for (7.23)), their commands
     ``i_ref_right``/``i_ref_left``, the motor mode ``steer_mode`` and ``user_torque``.
@@ -364,6 +387,42 @@ class FrontSteeringWalker(Walker):
     def __init__(self, geometry: WalkerGeometry | None = None, hardware: Any = None) -> None:
         super().__init__(geometry, hardware)
         self.motors = SteeringMotors.from_geometry(self.geometry, self.hardware.motor)
+        self._still_motors: dict[int, SteeringMotors] = {0: self.motors}
+
+    def _motors_step(self, state: SteeringState, v: FloatArray, mode: Any, rate: Any, torque: Any,
+                     tau_user: FloatArray, dt: float, limit: Any) -> SteeringState:
+        """The motors' step, with the standstill friction of the hardware if any: walkers
+        at the same (rounded) friction level step together with the motor friction raised
+        by it (``coulomb_friction + T_0 (1 - |v| / v_0)``, the motors' own implicit
+        friction). Without standstill friction this is exactly ``self.motors.step``."""
+        hw = self.hardware
+        if hw.standstill_friction <= 0.0:
+            return self.motors.step(state, mode, rate, torque, tau_user, dt, current_limit=limit)
+        levels = np.rint(_STANDSTILL_LEVELS * hw.standstill_torque(v) / hw.standstill_friction).astype(np.int64)
+        if np.all(levels == 0):
+            return self.motors.step(state, mode, rate, torque, tau_user, dt, current_limit=limit)
+        batch = len(v)
+
+        def part(x: Any, idx: NDArray[np.int64]) -> Any:
+            if x is None:
+                return None
+            a = np.asarray(x, dtype=float)
+            return a[idx] if a.ndim >= 1 and a.shape[0] == batch else a
+
+        out = [np.array(np.asarray(f, dtype=float), copy=True) for f in state]
+        for level in np.unique(levels):
+            idx = np.flatnonzero(levels == level)
+            motors = self._still_motors.get(int(level))
+            if motors is None:
+                extra = hw.standstill_friction * int(level) / _STANDSTILL_LEVELS
+                params = dataclasses.replace(hw.motor, coulomb_friction=hw.motor.coulomb_friction + extra)
+                motors = self._still_motors[int(level)] = SteeringMotors.from_geometry(self.geometry, params)
+            sub = SteeringState(*(np.asarray(f)[idx] for f in state))
+            m = motors.step(sub, part(mode, idx), part(rate, idx), part(torque, idx), tau_user[idx], dt,
+                            current_limit=part(limit, idx))
+            for k, f in enumerate(m):
+                out[k][idx] = f
+        return SteeringState(*out)
 
     def init(self, pose: NDArray[np.float64], seed: int | np.random.SeedSequence = 0,
              walker_offset: int = 0) -> FrontSteeringState:
@@ -411,7 +470,7 @@ class FrontSteeringWalker(Walker):
             rate = np.where(on, hw.position_gain * (phi_ref - state.phi), 0.0)
             torque = zeros
         tau_user = self.user_torque(state, intent)
-        m = self.motors.step(state.motors, mode, rate, torque, tau_user, dt, current_limit=limit)
+        m = self._motors_step(state.motors, v, mode, rate, torque, tau_user, dt, limit)
         phi = m.phi
         omega = v * np.tan(0.5 * (state.phi + phi)) / g.front_distance
         x, y, th = unicycle_step(state.x, state.y, state.theta, v, omega, dt)

@@ -75,7 +75,10 @@ class StopAndGo:
     walked reaches a stop ``position`` [m]; ``stops`` is a tuple of
     ``(position_m, duration_s)`` in increasing position (the stop of §7.6.1 is 5 s).
     ``acceleration`` [m/s^2]: how fast the user regains ``mean`` after a stop (and at the
-    start); ``None`` walks at ``mean`` at once."""
+    start); ``None`` walks at ``mean`` at once. ``deceleration`` [m/s^2]: how fast the user
+    slows down to stand at a stop position, ``v <= sqrt((b dt / 2)^2 + 2 b (position -
+    travelled)) - b dt / 2`` (the speed from which steps ``b dt`` slower cover exactly the
+    remaining distance); ``None`` (the default) stops at once."""
 
     mean: float = param(1.0, unit="m/s", symbol="", source="§7.5", doc="walking speed", gt=0.0, le=3.0)
     stops: tuple[tuple[float, float], ...] = param(((5.0, 5.0),), unit="m, s", symbol="",
@@ -84,6 +87,9 @@ class StopAndGo:
     acceleration: float | None = param(None, unit="m/s^2", symbol="", source="chosen",
                                        doc="speed gained per second after a stop (none: at once; plausible range "
                                            "chosen)", gt=0.0, le=10.0)
+    deceleration: float | None = param(None, unit="m/s^2", symbol="", source="chosen",
+                                       doc="speed lost per second when braking to stand at a stop (none: stops "
+                                           "at once; plausible range chosen)", gt=0.0, le=10.0)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -115,6 +121,10 @@ class StopAndGo:
         v = np.where(t < resume, 0.0, self.mean)
         if self.acceleration is not None:
             v = np.minimum(v, state.v + self.acceleration * dt)
+        if self.deceleration is not None:
+            remaining = np.maximum(positions[nxt] - state.travelled, 0.0)  # inf when no stop is left
+            half = 0.5 * self.deceleration * dt  # v dt + (v - b dt) dt + ... = remaining
+            v = np.minimum(v, np.sqrt(half * half + 2.0 * self.deceleration * remaining) - half)
         return StopAndGoState(state.travelled + v * dt, nxt, resume, v), v
 
 
