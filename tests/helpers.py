@@ -54,3 +54,14 @@ def to_toml(d: dict, prefix: str = "") -> str:
         if isinstance(v, dict):
             out += f"\n[{prefix}{json.dumps(k)}]\n" + to_toml(v, f"{prefix}{json.dumps(k)}.")
     return out
+
+
+def run_speed(profile, t_end, dt=0.007, batch=1):
+    """The speeds ``(steps, batch)`` of a speed profile stepped from t = 0 to ``t_end``, and
+    its last state."""
+    state = profile.init(batch)
+    out = []
+    for k in range(int(round(t_end / dt))):
+        state, v = profile.step(state, k * dt, dt, batch)
+        out.append(v.copy())
+    return np.array(out), state

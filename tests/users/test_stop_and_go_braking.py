@@ -4,17 +4,14 @@ the default stops at once."""
 import numpy as np
 import pytest
 
+import helpers
 from sharewalk._params import ParameterError
 from sharewalk.users.speed import StopAndGo
 
 
 def run_speed(profile, t_end, dt=0.007, batch=1):
-    state = profile.init(batch)
-    out = []
-    for k in range(int(round(t_end / dt))):
-        state, v = profile.step(state, k * dt, dt, batch)
-        out.append(v.copy())
-    return np.array(out)[:, 0], state
+    v, state = helpers.run_speed(profile, t_end, dt, batch)
+    return v[:, 0], state
 
 
 def test_default_stops_at_once():

@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+import helpers
 from sharewalk._params import ParameterError
 from sharewalk.control import Observation
 from sharewalk.geometry import Path
@@ -20,12 +21,7 @@ from sharewalk.users import (
 
 
 def run_speed(profile, t_end, dt=0.007, batch=1):
-    state = profile.init(batch)
-    out = []
-    for k in range(int(round(t_end / dt))):
-        state, v = profile.step(state, k * dt, dt, batch)
-        out.append(v.copy())
-    return np.array(out)
+    return helpers.run_speed(profile, t_end, dt, batch)[0]
 
 
 def test_oscillating_speed_of_section_5_3_2():
