@@ -120,3 +120,36 @@ def test_guidance_comparison_lateral_error_table_5_3(comparison):
 def test_guidance_comparison_combined_brakes_less_often(comparison):
     by = {r["strategy"]: r for r in comparison.rows}
     assert by["braking_haptic"]["brakes interventions"] < 0.8 * by["braking"]["brakes interventions"]
+
+
+def test_bracelet_lead_times_on_a_synthetic_log():
+    """Issue 13 part 2: the time from the latest bracelet onset to each brake onset."""
+    import numpy as np
+
+    from sharewalk.experiments.chapter5 import bracelet_lead_times, lead_time_summary
+
+    t = np.arange(10) * 0.1
+    # walker 0: bracelet from row 1, brake from row 4 (0.3 s later), released, braked again at row 8
+    # walker 1: a brake at row 2 with no bracelet before; the bracelet starts at row 3
+    brake = np.zeros((10, 2))
+    cue = np.zeros((10, 2))
+    cue[1:6, 0] = 1
+    brake[4:6, 0] = -1
+    brake[8:, 0] = 1
+    brake[2:4, 1] = 1
+    cue[3:, 1] = -1
+    log = {"t": np.tile(t[:, None], (1, 2)), "act.brake": brake, "act.bracelet": cue, "active": np.ones((10, 2))}
+    leads, without = bracelet_lead_times(log)
+    assert np.allclose(leads, [0.3, 0.7]) and without == 1
+    s = lead_time_summary(leads, without, 0.5, 0.1)
+    assert s["brake_onsets"] == 3 and s["share_below_reaction"] == 0.5 and s["median"] == pytest.approx(0.5)
+
+
+@pytest.mark.slow
+def test_guidance_comparison_reports_the_lead_times(comparison):
+    lead = comparison.summary["bracelet_to_brake_lead_s"]
+    combined = next(r for r in comparison.rows if r["strategy"] == "braking_haptic")
+    actions = combined["brakes interventions"] * comparison.summary["runs_per_strategy"]
+    # onsets from released brakes: at most the braking actions (which count wheel-to-wheel switches too)
+    assert 0 < lead["brake_onsets"] <= round(actions) + 1e-9
+    assert 0.0 <= lead["share_below_reaction"] <= 1.0 and lead["p10"] <= lead["median"] <= lead["p90"]

@@ -13,6 +13,7 @@ import math
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
 from ..control.approach import TanhApproach
 from ..control.guidance import BrakingGuidance, BrakingParams
@@ -24,6 +25,8 @@ from ..users.speed import OscillatingSpeed
 from ..users.steering import DriftSteering
 from ..users.user import SimulatedUser
 from .base import ExperimentResult, register
+
+FloatArray = NDArray[np.float64]
 
 D = math.radians
 
@@ -262,6 +265,44 @@ def guidance_strategies() -> dict[str, Any]:
     }
 
 
+def bracelet_lead_times(log: dict[str, Any]) -> tuple[FloatArray, int]:
+    """For every brake onset of a combined-guidance log (``act.brake`` from 0 to a wheel,
+    while the walker is active): the time [s] since the latest bracelet onset
+    (``act.bracelet`` from 0 to a side) at or before it, on the same walker; and the number
+    of brake onsets with no bracelet onset before them. Times come from the log's ``t``,
+    so they have the log's resolution (every step unless the log is decimated)."""
+    t = np.asarray(log["t"])[:, 0]
+    brake = np.asarray(log["act.brake"]) != 0.0
+    cue = np.asarray(log["act.bracelet"]) != 0.0
+    active = np.asarray(log["active"]) > 0.5
+    leads: list[float] = []
+    without = 0
+    for i in range(brake.shape[1]):
+        b_on = np.flatnonzero(brake[1:, i] & ~brake[:-1, i] & active[1:, i]) + 1
+        c_on = np.flatnonzero(np.concatenate(([cue[0, i]], cue[1:, i] & ~cue[:-1, i])))
+        for k in b_on:
+            before = c_on[c_on <= k]
+            if len(before):
+                leads.append(float(t[k] - t[before[-1]]))
+            else:
+                without += 1
+    return np.asarray(leads, dtype=float), without
+
+
+def lead_time_summary(leads: FloatArray, without: int, reaction: float, row_interval: float) -> dict[str, Any]:
+    """Count, quantiles [s] and the share below the user's ``reaction`` [s] of the
+    bracelet-to-brake lead times (:func:`bracelet_lead_times`)."""
+    out: dict[str, Any] = {"brake_onsets": int(len(leads) + without), "without_bracelet_before": int(without),
+                           "reaction_s": float(reaction), "log_interval_s": float(row_interval)}
+    if len(leads):
+        p10, median, p90 = np.percentile(leads, [10, 50, 90])
+        out.update(median=float(median), p10=float(p10), p90=float(p90),
+                   share_below_reaction=float(np.mean(leads < reaction)))
+    else:
+        out.update(median=None, p10=None, p90=None, share_below_reaction=None)
+    return out
+
+
 @register("guidance-comparison", "Braking, haptic and combined guidance in the lab arena (Table 5.3, Fig 5.17)",
           "Table 5.3 and Fig 5.17", default_runs=30)
 def guidance_comparison(runs: int, seed: int) -> ExperimentResult:
@@ -279,6 +320,9 @@ def guidance_comparison(runs: int, seed: int) -> ExperimentResult:
     steering = HapticResponsiveSteering(haptic=HapticResponse(spread=0.3))
     per: dict[str, list[dict[str, Any]]] = {}
     examples: dict[str, Result] = {}
+    leads: list[FloatArray] = []
+    no_cue_before = 0
+    row_interval = 0.0
     for name, make in guidance_strategies().items():
         per[name] = []
         for label, path, pose in routes:
@@ -290,6 +334,11 @@ def guidance_comparison(runs: int, seed: int) -> ExperimentResult:
             per[name].extend(r.per_walker)
             if label == routes[0][0]:
                 examples[name] = r
+            if name == "braking_haptic":
+                lead, without = bracelet_lead_times(r.log)
+                leads.append(lead)
+                no_cue_before += without
+                row_interval = float(r.log["t"][1, 0] - r.log["t"][0, 0]) if len(r.log["t"]) > 1 else 0.0
     rows = []
     for name, ms in per.items():
         row: dict[str, Any] = {"strategy": name}
@@ -318,6 +367,11 @@ def guidance_comparison(runs: int, seed: int) -> ExperimentResult:
                                                                         "confuse_probability", "spread")},
                             "speed_mean_mps": LAB_SPEED.mean, "speed_amplitude_mps": LAB_SPEED.amplitude},
         "delay_s": DELAY_S,
+        # issue 13 part 2: how long before a brake onset the bracelets had started (combined
+        # guidance); a brake that lands sooner than the user's reaction cannot have been
+        # avoided by the bracelets
+        "bracelet_to_brake_lead_s": lead_time_summary(np.concatenate(leads) if leads else np.zeros(0), no_cue_before,
+                                                      steering.haptic.reaction, row_interval),
     }
     columns = ["strategy", "mean |l_y| [m]", "std |l_y| [m]", "brakes interventions", "brakes interventions std",
                "bracelets interventions", "bracelets interventions std", "brakes active [%]", "brakes active [%] std",
