@@ -153,3 +153,36 @@ def test_guidance_comparison_reports_the_lead_times(comparison):
     # onsets from released brakes: at most the braking actions (which count wheel-to-wheel switches too)
     assert 0 < lead["brake_onsets"] <= round(actions) + 1e-9
     assert 0.0 <= lead["share_below_reaction"] <= 1.0 and lead["p10"] <= lead["median"] <= lead["p90"]
+
+
+@pytest.mark.slow
+def test_guidance_comparison_adaptive_thresholds(comparison):
+    """Issue 13 part 6: each strategy also runs with thresholds adapted to the routes'
+    clearance; the summary sets fixed and adaptive side by side. On these routes (clearance
+    about 0.6-1.4 m) the adaptive brakes keep the walkers off the tables far more often;
+    the bracelets alone cannot (the users ignore or misread cues), so only the strategies
+    with brakes are asserted."""
+    by = {r["strategy"]: r for r in comparison.rows}
+    base = ["braking", "haptic", "braking_haptic"]
+    assert list(by) == base + [b + "_adaptive" for b in base]
+    summary = comparison.summary
+    side = summary["adaptive_vs_fixed"]
+    assert set(side) == set(base) == set(summary["adaptive_fewer_contacts"])
+    for name in base:
+        for variant, row in (("fixed", by[name]), ("adaptive", by[name + "_adaptive"])):
+            assert side[name][variant]["contacts_percent"] == row["runs with contact [%]"]
+            assert side[name][variant]["mean_abs_l_y_m"] == row["mean |l_y| [m]"]
+            assert side[name][variant]["brakes_actions"] == row["brakes interventions"]
+            assert side[name][variant]["bracelets_active_percent"] == row["bracelets active [%]"]
+        assert summary["adaptive_fewer_contacts"][name] == (
+            by[name + "_adaptive"]["runs with contact [%]"] < by[name]["runs with contact [%]"])
+    for name in ("braking", "braking_haptic"):
+        fixed, adaptive = by[name], by[name + "_adaptive"]
+        assert summary["adaptive_fewer_contacts"][name]
+        assert adaptive["runs with contact [%]"] < 0.5 * fixed["runs with contact [%]"]
+        assert adaptive["mean |l_y| [m]"] < fixed["mean |l_y| [m]"]
+        assert adaptive["brakes interventions"] > fixed["brakes interventions"]  # the price: more braking
+    assert by["haptic_adaptive"]["brakes interventions"] == 0
+    routes = summary["adaptive_thresholds"]["routes"]
+    assert set(routes) == set(summary["routes"])
+    assert all(0.0 < r["brake_scale_mean"] <= 1.0 and r["min_m"] > 0.0 for r in routes.values())

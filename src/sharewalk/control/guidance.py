@@ -37,6 +37,48 @@ prediction treats the commands already in flight:
   held at ``c(s)`` over the window. The bracelets alone (``"haptic"``) put no brake in
   flight (and the cues bypass the walker's actuation delay), so their prediction is the
   literal one.
+
+Thresholds that adapt to free space (issue 13 part 6; the future work of §5.6 and of
+chapter 10: "changing dynamically the thresholds according to the actual free space").
+With ``adaptive_thresholds`` on, the braking, haptic and combined strategies read, at
+each step and at their own dynamic-frame abscissa ``s``, the clearance ``c(s)`` that
+annotates the path (:meth:`sharewalk.geometry.path.Path.set_clearance`, e.g. from
+:func:`sharewalk.sim.world.clearance_profile`) and scale their thresholds by
+
+    r(s) = Theta(s) / Theta,   Theta(s) = clip((pi/2) tanh(k (c(s) - m)), theta_min, Theta),
+
+where ``Theta`` is the configured outer threshold (``theta_q2``; ``theta_q2^h`` for the
+bracelets alone), ``k`` the approach gain of (4.10), ``m`` the ``lateral_margin`` and
+``theta_min`` the ``adaptive_floor``. Every threshold of the strategy, and ``epsilon_q``,
+is multiplied by the same ``r(s)`` (see :func:`adaptive_threshold_scale`).
+
+* Critical distance. ``(pi/2) tanh(k d) = |delta(d)|``, so where the clip is inactive
+  ``l_o(s) = |delta^-1(Theta(s))| = c(s) - m``: by Theorems 2-4, while ``|e_theta|`` stays
+  below the (scaled) outer threshold the walker keeps approaching the path from farther
+  than ``c(s) - m``, i.e. it is turned back before its centre comes within the margin of
+  the obstacle. Where the upper clip acts, ``l_o = |delta^-1(Theta)| <= c(s) - m``
+  (``tanh`` is increasing). Where the lower clip acts (``c(s) - m`` too small, or
+  negative) the free space does not allow it: ``Theta(s) = theta_min``, a floor that
+  keeps the hysteresis band ``r (theta_q2 - theta_q1) >= (theta_min / theta_q2)
+  (theta_q2 - theta_q1) > 0`` open, so the automaton never degenerates into the
+  chattering law.
+* No widening. The configured thresholds are the maximum (``r <= 1``): in open space
+  (``c = +inf``, also a path without a profile) ``r = 1`` exactly if ``Theta < pi/2``,
+  and the strategy is the fixed one. Widening beyond the configured values in open space
+  (the other half of §5.6) is not done.
+* Orderings (5.4), (5.11) and §5.4. One positive factor multiplies all the thresholds and
+  ``epsilon_q``, and ``x > y  =>  r x > r y``, ``x >= y  =>  r x >= r y`` for ``r > 0``:
+  every inequality the parameters' validation enforces (``theta_q2 > theta_q1``,
+  ``theta_q2^h > theta_q1^h``, ``theta_q2 > theta_q2^h``, ``theta_q1 >= theta_q1^h``,
+  ``theta_q2^h > theta_q1``, ``theta_q1 < epsilon_q < theta_q2^h``) holds at every ``s``.
+  In floating point ``fl(r x)`` is monotone in ``x`` (round to nearest), so the non-strict
+  ones hold exactly and the strict ones whenever the two configured values differ by
+  more than ``2^-51`` relative (``r (x - y)`` then exceeds two ulps of ``r x``). The
+  combined strategy takes ``r`` from its brake pair (``Theta = theta_q2``, the outermost
+  threshold), so its brakes get ``l_o(s) = c(s) - m`` and its bracelets, inside, act
+  earlier still. A NaN clearance counts as no clearance (``r`` at the floor).
+
+Off by default: the strategies then use the configured thresholds as before, bit for bit.
 """
 
 from __future__ import annotations
@@ -46,7 +88,7 @@ from dataclasses import dataclass
 from typing import NamedTuple
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from .._params import ParameterError, param, validate
 from ..geometry.angles import wrap_angle
@@ -99,6 +141,39 @@ def _compensation_param() -> float:
                  doc="estimated actuation delay to compensate (0: off)", ge=0.0, le=2.0)
 
 
+def _adaptive_param() -> bool:
+    return param(False, unit="", symbol="", source="§5.6 future work; issue 13 part 6 (chosen)",
+                 doc="scale the thresholds down where the path's clearance is small (module docstring)")
+
+
+def _margin_param() -> float:
+    return param(0.35, unit="m", symbol="m", source="chosen: half a walker's width",
+                 doc="lateral margin kept from obstacles by the adaptive thresholds", ge=0.0, le=10.0)
+
+
+def _floor_param() -> float:
+    return param(10.0 * DEG, unit="rad", symbol="theta_min", source="chosen (issue 13 part 6)",
+                 doc="smallest outer threshold the adaptive thresholds reach (keeps the hysteresis band open)",
+                 gt=0.0, lt=0.5 * math.pi)
+
+
+def _check_adaptive(params: object, outer: str) -> None:
+    if params.adaptive_thresholds and not params.adaptive_floor <= getattr(params, outer):  # type: ignore[attr-defined]
+        raise ParameterError("adaptive_floor", f"adaptive_floor_deg must not exceed {outer}_deg (the configured "
+                             "thresholds are the maximum of the adaptive ones)")
+
+
+def adaptive_threshold_scale(clearance: FloatArray, outer: float, *, margin: float, k: float,
+                             floor: float) -> FloatArray:
+    """``r = clip((pi/2) tanh(k (c - margin)), floor, outer) / outer`` (module docstring):
+    the factor, in ``[floor / outer, 1]``, of every threshold at clearance ``c`` [m]; NaN
+    clearances count as 0 (the floor)."""
+    c = np.asarray(clearance, dtype=float)
+    c = np.where(np.isnan(c), 0.0, c)
+    theta = np.clip(0.5 * np.pi * np.tanh(k * (c - margin)), floor, outer)
+    return theta / outer
+
+
 #: The readings of the prediction (5.9) over the delay window (see the module docstring).
 DELAY_PREDICTIONS = ("smith", "literal")
 
@@ -125,6 +200,9 @@ class BrakingParams:
     approach_gain: float = _approach_param()
     delay_compensation: float = _compensation_param()
     delay_prediction: str = _prediction_param()
+    adaptive_thresholds: bool = _adaptive_param()
+    lateral_margin: float = _margin_param()
+    adaptive_floor: float = _floor_param()
 
     def __post_init__(self) -> None:
         validate(self)
@@ -134,6 +212,7 @@ class BrakingParams:
         if not self.theta_q1 < eps < self.theta_q2:
             raise ParameterError("epsilon_q", "epsilon_q_deg must lie strictly between theta_q1_deg "
                                  "and theta_q2_deg (§5.3.1)")
+        _check_adaptive(self, "theta_q2")
 
     @property
     def epsilon(self) -> float:
@@ -168,6 +247,9 @@ class HapticParams:
     kappa_x: float = _frame_param()
     approach_gain: float = _approach_param()
     delay_compensation: float = _compensation_param()
+    adaptive_thresholds: bool = _adaptive_param()
+    lateral_margin: float = _margin_param()
+    adaptive_floor: float = _floor_param()
 
     def __post_init__(self) -> None:
         validate(self)
@@ -177,6 +259,7 @@ class HapticParams:
         if not self.haptic_theta_q1 < self.epsilon < self.haptic_theta_q2:
             raise ParameterError("epsilon_q", "epsilon_q_deg must lie strictly between haptic_theta_q1_deg "
                                  "and haptic_theta_q2_deg")
+        _check_adaptive(self, "haptic_theta_q2")
 
     @property
     def epsilon(self) -> float:
@@ -204,6 +287,9 @@ class BrakingHapticParams:
     approach_gain: float = _approach_param()
     delay_compensation: float = _compensation_param()
     delay_prediction: str = _prediction_param()
+    adaptive_thresholds: bool = _adaptive_param()
+    lateral_margin: float = _margin_param()
+    adaptive_floor: float = _floor_param()
 
     def __post_init__(self) -> None:
         validate(self)
@@ -223,6 +309,7 @@ class BrakingHapticParams:
                 raise ParameterError(field, message)
         if not self.theta_q1 < self.epsilon < self.haptic_theta_q2:
             raise ParameterError("epsilon_q", "§5.4 requires theta_q1_deg < epsilon_q_deg < haptic_theta_q2_deg")
+        _check_adaptive(self, "theta_q2")
 
     @property
     def epsilon(self) -> float:
@@ -247,6 +334,33 @@ class _ChapterFiveGuidance(ControllerBase):
         # strategies without brakes (the bracelets alone) have nothing in flight: literal (5.9);
         # those with brakes have the delay_prediction parameter
         self.prediction = params.delay_prediction if "brake" in self.actuators else "literal"  # type: ignore[attr-defined]
+
+    #: the parameter holding the outer threshold Theta of the adaptive scale (module docstring)
+    outer_threshold: str = ""
+    #: the parameters the adaptive scale multiplies (with epsilon_q)
+    threshold_names: tuple[str, ...] = ()
+
+    def threshold_scale(self, s: FloatArray) -> FloatArray | None:
+        """The adaptive factor ``r(s)`` at the abscissae ``s`` [m] (module docstring), or
+        None when ``adaptive_thresholds`` is off."""
+        p = self.params
+        if not getattr(p, "adaptive_thresholds", False):
+            return None
+        return adaptive_threshold_scale(self.path.clearance_at(s), getattr(p, self.outer_threshold),
+                                        margin=p.lateral_margin, k=p.approach_gain,  # type: ignore[attr-defined]
+                                        floor=p.adaptive_floor)  # type: ignore[attr-defined]
+
+    def thresholds(self, s: ArrayLike) -> dict[str, FloatArray | float]:
+        """The thresholds [rad] in force at the abscissae ``s`` [m], by parameter name, and
+        ``"epsilon"``: the configured floats when the adaptation is off, else arrays scaled
+        by :meth:`threshold_scale`."""
+        p = self.params
+        out: dict[str, FloatArray | float] = {name: getattr(p, name) for name in self.threshold_names}
+        out["epsilon"] = p.epsilon  # type: ignore[attr-defined]
+        r = self.threshold_scale(np.asarray(s, dtype=float))
+        if r is not None:
+            out = {name: r * value for name, value in out.items()}
+        return out
 
     @property
     def smith(self) -> bool:
@@ -347,6 +461,8 @@ class BrakingGuidance(_ChapterFiveGuidance):
     """Strategy ``"braking"``: the chattering-free hybrid controller (5.3)-(5.4)."""
 
     actuators = ("brake",)
+    outer_threshold = "theta_q2"
+    threshold_names = ("theta_q1", "theta_q2")
 
     def __init__(self, path: Path, params: BrakingParams | None = None,
                  geometry: WalkerGeometry | None = None) -> None:
@@ -358,10 +474,10 @@ class BrakingGuidance(_ChapterFiveGuidance):
 
     def step(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[GuidanceState, Command]:
         obs, valid = sanitize(obs)
-        p = self.params
+        th = self.thresholds(state.s)
         f, s_dot, e, issued, omega_user = self._errors(state, obs, dt)
         # at a jump sigma+ = -g(e, epsilon_q); in between it is held (zero flow, slip 4)
-        q, sigma = sharp_switch(state.q, state.sigma, e, p.theta_q1, p.theta_q2, p.epsilon)
+        q, sigma = sharp_switch(state.q, state.sigma, e, th["theta_q1"], th["theta_q2"], th["epsilon"])
         return self._finish(state, f, s_dot, e, obs, dt, q, sigma, state.p, state.psi, valid, issued, omega_user)
 
 
@@ -386,6 +502,8 @@ class HapticGuidance(_ChapterFiveGuidance):
     """Strategy ``"haptic"``: the bracelet automaton (5.10)-(5.11) alone."""
 
     cues = ("bracelet",)
+    outer_threshold = "haptic_theta_q2"
+    threshold_names = ("haptic_theta_q1", "haptic_theta_q2")
 
     def __init__(self, path: Path, params: HapticParams | None = None,
                  geometry: WalkerGeometry | None = None) -> None:
@@ -397,9 +515,9 @@ class HapticGuidance(_ChapterFiveGuidance):
 
     def step(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[GuidanceState, Command]:
         obs, valid = sanitize(obs)
-        prm = self.params
+        th = self.thresholds(state.s)
         f, s_dot, e, issued, omega_user = self._errors(state, obs, dt)
-        p, psi = sharp_switch(state.p, state.psi, e, prm.haptic_theta_q1, prm.haptic_theta_q2, prm.epsilon)
+        p, psi = sharp_switch(state.p, state.psi, e, th["haptic_theta_q1"], th["haptic_theta_q2"], th["epsilon"])
         return self._finish(state, f, s_dot, e, obs, dt, state.q, state.sigma, p, psi, valid, issued, omega_user)
 
 
@@ -408,6 +526,8 @@ class BrakingHapticGuidance(_ChapterFiveGuidance):
 
     actuators = ("brake",)
     cues = ("bracelet",)
+    outer_threshold = "theta_q2"
+    threshold_names = ("theta_q1", "theta_q2", "haptic_theta_q1", "haptic_theta_q2")
 
     def __init__(self, path: Path, params: BrakingHapticParams | None = None,
                  geometry: WalkerGeometry | None = None) -> None:
@@ -421,8 +541,8 @@ class BrakingHapticGuidance(_ChapterFiveGuidance):
 
     def step(self, state: GuidanceState, obs: Observation, dt: float) -> tuple[GuidanceState, Command]:
         obs, valid = sanitize(obs)
-        prm = self.params
+        th = self.thresholds(state.s)
         f, s_dot, e, issued, omega_user = self._errors(state, obs, dt)
-        q, sigma = sharp_switch(state.q, state.sigma, e, prm.theta_q1, prm.theta_q2, prm.epsilon)
-        p, psi = sharp_switch(state.p, state.psi, e, prm.haptic_theta_q1, prm.haptic_theta_q2, prm.epsilon)
+        q, sigma = sharp_switch(state.q, state.sigma, e, th["theta_q1"], th["theta_q2"], th["epsilon"])
+        p, psi = sharp_switch(state.p, state.psi, e, th["haptic_theta_q1"], th["haptic_theta_q2"], th["epsilon"])
         return self._finish(state, f, s_dot, e, obs, dt, q, sigma, p, psi, valid, issued, omega_user)

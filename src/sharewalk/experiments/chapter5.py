@@ -265,6 +265,35 @@ def guidance_strategies() -> dict[str, Any]:
     }
 
 
+#: Suffix of the strategies whose thresholds adapt to free space (issue 13 part 6).
+ADAPTIVE_SUFFIX = "_adaptive"
+
+
+def adaptive_guidance_strategies() -> dict[str, Any]:
+    """The three guidances of :func:`guidance_strategies` with ``adaptive_thresholds`` on
+    (issue 13 part 6: the configured thresholds scaled down where the route's clearance
+    profile is small, default margin and floor; see :mod:`sharewalk.control.guidance`).
+    The route must carry its clearance profile (:meth:`Path.set_clearance`); without one
+    they are the fixed strategies."""
+    from ..control.guidance import BrakingHapticGuidance, BrakingHapticParams, HapticGuidance, HapticParams
+
+    on = {"adaptive_thresholds": True}
+    return {
+        "braking" + ADAPTIVE_SUFFIX: lambda p: BrakingGuidance(p, BrakingParams(theta_q1=D(20), theta_q2=D(40), **on)),
+        "haptic" + ADAPTIVE_SUFFIX: lambda p: HapticGuidance(p, HapticParams(haptic_theta_q1=D(20),
+                                                                             haptic_theta_q2=D(30), **on)),
+        "braking_haptic" + ADAPTIVE_SUFFIX: lambda p: BrakingHapticGuidance(p, BrakingHapticParams(
+            theta_q1=D(20), theta_q2=D(40), haptic_theta_q1=D(20), haptic_theta_q2=D(30), **on)),
+    }
+
+
+#: Columns of the fixed-versus-adaptive comparison of the summary (row column -> key).
+ADAPTIVE_COLUMNS = {"runs with contact [%]": "contacts_percent", "mean |l_y| [m]": "mean_abs_l_y_m",
+                    "brakes interventions": "brakes_actions", "bracelets interventions": "bracelets_actions",
+                    "brakes active [%]": "brakes_active_percent", "bracelets active [%]": "bracelets_active_percent",
+                    "min clearance [m]": "min_clearance_m"}
+
+
 def bracelet_lead_times(log: dict[str, Any]) -> tuple[FloatArray, int]:
     """For every brake onset of a combined-guidance log (``act.brake`` from 0 to a wheel,
     while the walker is active): the time [s] since the latest bracelet onset
@@ -311,19 +340,39 @@ def guidance_comparison(runs: int, seed: int) -> ExperimentResult:
 
     The simulated people do not see the tables, so a walker that touches one walks on
     (``stop_on_collision`` off): every run covers the whole route, as in the thesis's
-    experiments, and contacts are reported as a safety figure of their own."""
-    from ..sim.world import World
+    experiments, and contacts are reported as a safety figure of their own.
+
+    Issue 13 part 6: each strategy also runs with thresholds that adapt to free space
+    (``<name>_adaptive``, :func:`adaptive_guidance_strategies`), on the same users; each
+    route's clearance profile is computed once from the lab map. The summary's
+    ``adaptive_vs_fixed`` puts contacts, mean ``|l_y|``, actions and active time side by
+    side and ``adaptive_fewer_contacts`` says, per strategy, whether the adaptive variant
+    had strictly fewer runs with a contact."""
+    from ..control.guidance import BrakingParams as _Defaults
+    from ..control.guidance import adaptive_threshold_scale
+    from ..sim.world import World, clearance_profile
     from ..users.haptic import HapticResponse, HapticResponsiveSteering
 
     lab, routes = lab_routes()
     world = World(lab.obstacle_polygons())
+    defaults = _Defaults()
+    route_clearance = {}
+    for label, path, _ in routes:
+        s_grid, clearance = clearance_profile(path, world)
+        path.set_clearance(s_grid, clearance)
+        scale = adaptive_threshold_scale(clearance, D(40), margin=defaults.lateral_margin, k=defaults.approach_gain,
+                                         floor=defaults.adaptive_floor)
+        route_clearance[label] = {"min_m": float(clearance.min()), "median_m": float(np.median(clearance)),
+                                  "brake_scale_mean": float(scale.mean()),
+                                  "share_scaled_down": float(np.mean(scale < 1.0)),
+                                  "share_at_floor": float(np.mean(scale <= defaults.adaptive_floor / D(40)))}
     steering = HapticResponsiveSteering(haptic=HapticResponse(spread=0.3))
     per: dict[str, list[dict[str, Any]]] = {}
     examples: dict[str, Result] = {}
     leads: list[FloatArray] = []
     no_cue_before = 0
     row_interval = 0.0
-    for name, make in guidance_strategies().items():
+    for name, make in {**guidance_strategies(), **adaptive_guidance_strategies()}.items():
         per[name] = []
         for label, path, pose in routes:
             user = SimulatedUser(path, LAB_SPEED, steering)
@@ -373,6 +422,18 @@ def guidance_comparison(runs: int, seed: int) -> ExperimentResult:
         "bracelet_to_brake_lead_s": lead_time_summary(np.concatenate(leads) if leads else np.zeros(0), no_cue_before,
                                                       steering.haptic.reaction, row_interval),
     }
+    # issue 13 part 6: fixed against adaptive thresholds, per strategy (paired users)
+    summary["adaptive_vs_fixed"] = {
+        name: {variant: {key: by[row_name][column] for column, key in ADAPTIVE_COLUMNS.items()}
+               for variant, row_name in (("fixed", name), ("adaptive", name + ADAPTIVE_SUFFIX))}
+        for name in guidance_strategies()}
+    summary["adaptive_fewer_contacts"] = {
+        name: bool(by[name + ADAPTIVE_SUFFIX]["runs with contact [%]"] < by[name]["runs with contact [%]"])
+        for name in guidance_strategies()}
+    summary["adaptive_thresholds"] = {"lateral_margin_m": defaults.lateral_margin,
+                                      "floor_deg": math.degrees(defaults.adaptive_floor),
+                                      "approach_gain_per_m": defaults.approach_gain, "clearance_spacing_m": 0.1,
+                                      "routes": route_clearance}
     columns = ["strategy", "mean |l_y| [m]", "std |l_y| [m]", "brakes interventions", "brakes interventions std",
                "bracelets interventions", "bracelets interventions std", "brakes active [%]", "brakes active [%] std",
                "bracelets active [%]", "bracelets active [%] std", "runs with contact [%]", "min clearance [m]",

@@ -186,6 +186,8 @@ class Path:
         self.pieces: tuple[Piece, ...] = tuple(pieces)
         self.spacing = float(spacing)
         self.waypoints = None if waypoints is None else np.asarray(waypoints, dtype=float)
+        #: optional clearance annotation ``(s_grid, clearance)`` [m] (:meth:`set_clearance`)
+        self._clearance: tuple[FloatArray, FloatArray] | None = None
         self._sample()
 
     # ------------------------------------------------------------------ building
@@ -383,6 +385,57 @@ class Path:
         n = int(math.ceil(self.length / spacing)) + 1
         p = self.evaluate(np.linspace(0.0, self.length, n))
         return np.column_stack([p.x, p.y])
+
+    # ------------------------------------------------------- clearance annotation
+    def set_clearance(self, s_grid: ArrayLike | None, clearance: ArrayLike | None = None) -> None:
+        """Annotate the path with a clearance profile: the free space [m] around the path
+        point at arc lengths ``s_grid`` [m] (e.g. the distance to the nearest obstacle,
+        :func:`sharewalk.sim.world.clearance_profile`); ``set_clearance(None)`` removes it.
+
+        ``s_grid`` and ``clearance`` are 1-D of the same length (at least one point),
+        ``s_grid`` finite, strictly increasing and within ``[0, L]``, ``clearance`` finite
+        and ``>= 0``; otherwise :class:`PathError`. The arrays are copied. The annotation
+        is read by :meth:`clearance_at` only: evaluation and projection ignore it."""
+        if s_grid is None:
+            if clearance is not None:
+                raise PathError("a clearance profile needs its abscissae s_grid")
+            self._clearance = None
+            return
+        s = np.array(s_grid, dtype=float)
+        c = np.array(clearance, dtype=float)
+        if s.ndim != 1 or c.ndim != 1:
+            raise PathError(f"s_grid and clearance must be 1-D, got shapes {s.shape} and {c.shape}")
+        if len(s) != len(c):
+            raise PathError(f"s_grid and clearance must have the same length, got {len(s)} and {len(c)}")
+        if len(s) == 0:
+            raise PathError("a clearance profile needs at least one point")
+        if not np.all(np.isfinite(s)):
+            raise PathError("s_grid must be finite")
+        if np.any(np.diff(s) <= 0.0):
+            raise PathError("s_grid must be strictly increasing")
+        if s[0] < 0.0 or s[-1] > self.length:
+            raise PathError(f"s_grid must lie within [0, {self.length:g}] m, got [{s[0]:g}, {s[-1]:g}]")
+        if not np.all(np.isfinite(c)):
+            raise PathError("clearance must be finite")
+        if np.any(c < 0.0):
+            raise PathError("clearance must be >= 0 m")
+        s.setflags(write=False)
+        c.setflags(write=False)
+        self._clearance = (s, c)
+
+    @property
+    def clearance(self) -> tuple[FloatArray, FloatArray] | None:
+        """The clearance annotation ``(s_grid, clearance)`` [m] (read-only), or None."""
+        return self._clearance
+
+    def clearance_at(self, s: ArrayLike) -> FloatArray:
+        """Clearance [m] at arc lengths ``s`` (any shape): linear interpolation of the
+        profile of :meth:`set_clearance`, held constant beyond its ends; ``+inf``
+        everywhere when the path has no profile. A NaN ``s`` gives NaN."""
+        s = np.asarray(s, dtype=float)
+        if self._clearance is None:
+            return np.full(s.shape, np.inf)
+        return np.interp(s, *self._clearance)
 
     # ---------------------------------------------------------------- projection
     def project(self, x: ArrayLike, y: ArrayLike, candidates: int = 16,

@@ -274,6 +274,7 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
     faults = _parse_faults(section(data, "faults", problems, required=False), problems)
     strategy, controller = _parse_controller(section(data, "controller", problems), path, geometry, walker,
                                              problems)
+    _annotate_clearance(data.get("controller"), path, world, problems)
     steering = _user_for_walker(user, geometry, walker, problems)
     if problems:
         raise ScenarioError(problems, source)
@@ -283,6 +284,22 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
                     controller=controller, strategy=strategy or "", pose=pose, settings=settings,
                     seed=run.seed, batch=run.batch, world=world, monitor_approach_gain=approach,
                     estimator=estimator, faults=faults, source=source, raw=data)
+
+
+def _annotate_clearance(sec: Any, path: Path | None, world: World | None, problems: list[tuple[str, str]]) -> None:
+    """``[controller] adaptive_thresholds = true``: the thresholds adapt to the free space
+    along the path (:func:`~sharewalk.control.guidance.adaptive_threshold_scale`), so the
+    path gets the clearance profile of the scenario's obstacles, computed once; without
+    obstacles there is nothing to adapt to, which is an input error."""
+    if not (isinstance(sec, dict) and sec.get("adaptive_thresholds") is True) or path is None:
+        return
+    if world is None:
+        problems.append(("controller.adaptive_thresholds", "adapting the thresholds to the free space needs "
+                         "obstacles: add [map] name = \"lab\" (or file = ...) or map.obstacles"))
+        return
+    from .world import clearance_profile
+
+    path.set_clearance(*clearance_profile(path, world))
 
 
 def _load_map_section(mc: Any, source: str | None, problems: list[tuple[str, str]]) -> Any:

@@ -8,6 +8,7 @@ import numpy as np
 import shapely
 from numpy.typing import ArrayLike, NDArray
 
+from ..geometry.path import Path
 from ..geometry.polygons import PolygonError, validate_polygon
 from ..models.walkers import WalkerGeometry, WalkerState
 
@@ -79,3 +80,21 @@ class World:
         cx, cy = geometry.footprint_centre(state)
         return self.distance(cx, cy) - geometry.footprint_radius
 
+
+
+def clearance_profile(path: Path, world: World, spacing: float = 0.1) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Clearance profile of ``path`` in ``world``: ``(s_grid, clearance)`` [m], with
+    ``s_grid`` from 0 to the path's length ``L`` at most ``spacing`` [m] apart and the
+    distance from the path point ``(x_d(s), y_d(s))`` to the nearest obstacle (0 where the
+    path runs inside one; :meth:`World.distance`, one vectorized shapely call).
+
+    It is the free space around the path itself, not the walker's footprint clearance
+    (:meth:`World.clearance`): the adaptive thresholds of
+    :mod:`sharewalk.control.guidance` subtract their own lateral margin. Pass the result
+    to :meth:`Path.set_clearance`."""
+    if not (spacing > 0.0 and np.isfinite(spacing)):
+        raise ValueError(f"spacing must be a positive number of metres, got {spacing!r}")
+    n = max(2, int(np.ceil(path.length / spacing)) + 1)
+    s = np.linspace(0.0, path.length, n)
+    x, y, _ = path.pose(s)
+    return s, np.maximum(world.distance(x, y), 0.0)
