@@ -273,8 +273,7 @@ def attitude_step(s_samples: FloatArray, table: FloatArray, last: int, length: f
             out[0, j] = 0.0
             out[1, j] = 0.0
             out[2, j] = 0.0
-        s_next = min(max(s[j] + vj * xi_dot * dt, 0.0), length)
-        out[3, j] = s_next if math.isfinite(s_next) else s[j]
+        out[3, j] = sampled.advance(s[j], vj * xi_dot, dt, length)
         out[4, j] = l_x
         out[5, j] = l_y
         out[6, j] = tt

@@ -551,9 +551,7 @@ def passivity_step(s_samples: FloatArray, table: FloatArray, last: int, length: 
             ref_r = _maximum(ref_r, 0.0)
             ref_l = _maximum(ref_l, 0.0)
         s_dot = vj * xi_dot if finite else 0.0
-        s_next = min(max(s[j] + s_dot * dt, 0.0), length)
-
-        out[0, j] = s_next if math.isfinite(s_next) else s[j]
+        out[0, j] = sampled.advance(s[j], s_dot, dt, length)
         out[1, j] = qn
         out[2, j] = pj
         out[3, j] = hj

@@ -321,8 +321,7 @@ def stiffness_step(s_samples: FloatArray, table: FloatArray, last: int, length: 
             out[5, j] = 0.0
             out[6, j] = 0.0
             out[7, j] = 0.0
-        s_next = min(max(s[j] + vj * xi_dot * dt, 0.0), length)
-        out[0, j] = s_next if math.isfinite(s_next) else s[j]
+        out[0, j] = sampled.advance(s[j], vj * xi_dot, dt, length)
         out[1, j] = qn
         out[2, j] = mode
         sig = (s[j], l_x, l_y, tt, e_frame, phi_d, phi_d_dot, e_phi, V, kappa_p, kappa_v, u_v, u_tau, mode)

@@ -502,21 +502,9 @@ class Path:
         return Projection(*out)
 
     def refine(self, x: FloatArray, y: FloatArray, s: FloatArray, steps: int = 2) -> FloatArray:
-        """Newton refinement of closest-point arc lengths ``s`` near a first guess."""
-        for _ in range(steps):
-            p = self.evaluate(s)
-            c, sn = np.cos(p.theta), np.sin(p.theta)
-            ex = x - p.x
-            ey = y - p.y
-            along = ex * c + ey * sn
-            lat = -ex * sn + ey * c
-            denom = 1.0 - p.curvature * lat
-            # Far from the curvature centre use the exact Newton step; near it (or beyond)
-            # fall back to the tangent step, which cannot overshoot wildly.
-            step = np.where(denom > 0.2, along / np.where(denom > 0.2, denom, 1.0), along)
-            step = np.clip(step, -self.spacing, self.spacing)
-            s = np.clip(s + step, 0.0, self.length)
-        return s
+        """Newton refinement of closest-point arc lengths ``s`` near a first guess (the ``s``
+        of :meth:`project_near`)."""
+        return self.project_near(x, y, s, steps).s
 
     def __repr__(self) -> str:
         return f"Path(length={self.length:.3f} m, pieces={len(self.pieces)})"

@@ -93,6 +93,14 @@ def point(s_samples: FloatArray, table: FloatArray, last: int, s: float) -> tupl
             k0 + dk * h, dk)
 
 
+@jitable
+def advance(s: float, s_dot: float, dt: float, length: float) -> float:
+    """:func:`~sharewalk.geometry.frenet.advance_abscissa` of one abscissa: ``s + s_dot dt``
+    clamped to ``[0, L]``, or ``s`` where that is not finite."""
+    s_next = min(max(s + s_dot * dt, 0.0), length)
+    return s_next if math.isfinite(s_next) else s
+
+
 # ------------------------------------------------------------------ evaluate
 def evaluate_reference(s_samples: FloatArray, table: FloatArray, last: int, s: FloatArray) -> tuple[FloatArray, ...]:
     """``(x, y, theta, c, c')`` at abscissae ``s`` (any shape) in ``[0, L]``: numpy."""
