@@ -186,3 +186,10 @@ def test_guidance_comparison_adaptive_thresholds(comparison):
     routes = summary["adaptive_thresholds"]["routes"]
     assert set(routes) == set(summary["routes"])
     assert all(0.0 < r["brake_scale_mean"] <= 1.0 and r["min_m"] > 0.0 for r in routes.values())
+
+
+def test_the_table_5_1_note_says_which_numbers_are_not_reached():
+    from sharewalk.experiments.chapter5 import _table_5_1_note
+
+    assert "twice" in _table_5_1_note("none", 0.1) and "compensated" in _table_5_1_note("none", 0.1)
+    assert "15 %" in _table_5_1_note("smith", 0.1) and "slip 11" in _table_5_1_note("smith", 0.1)

@@ -123,6 +123,10 @@ def braking_thresholds(runs: int, seed: int, delay_s: float = DELAY_S, compensat
         "delay_s": delay_s,
         "compensation": compensation,
         "delay_compensation_s": 0.0 if compensation == "none" else delay_s,
+        # what Table 5.1 gives and we do not reach: the ratios, and why
+        "actions_over_thesis": [r["braking actions"] / r["thesis actions"] for r in rows],
+        "mean_braking_time_over_thesis": [r["mean braking time [s]"] / r["thesis mean [s]"] for r in rows],
+        "thesis_note": _table_5_1_note(compensation, delay_s),
     }
 
     def figure():
@@ -142,6 +146,18 @@ def braking_thresholds_compensated(runs: int, seed: int) -> ExperimentResult:
     """:func:`braking_thresholds` with ``compensation="smith"`` (the experiment CLI takes no
     options, so the variant is a registered experiment of its own)."""
     return braking_thresholds(runs, seed, compensation="smith", name="braking-thresholds-compensated")
+
+
+def _table_5_1_note(compensation: str, delay_s: float) -> str:
+    """What the ``braking-thresholds`` summary says of Table 5.1's numbers, and why."""
+    note = ("The trends of Table 5.1 are the check; its counts are not: the thesis does not give its simulated "
+            "user's drift (slip 11), so the braking actions depend on the DriftSteering defaults chosen here. ")
+    if compensation != "none" or delay_s == 0.0:
+        return note + ("The mean braking times, set by the thresholds and the braked walker (5.1), are within "
+                       "about 15 % of the thesis's.")
+    return note + (f"With the {delay_s * 1000:g} ms delay uncompensated each braking lasts about twice the "
+                   "thesis's: Table 5.1 (Fig 5.9) was run with the delay compensated, as "
+                   "braking-thresholds-compensated does.")
 
 
 #: Cases of ``delay-compensation``: name -> (actual delay [s], estimated delay [s], reading).
