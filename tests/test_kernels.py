@@ -11,6 +11,7 @@ import pytest
 
 import sharewalk.control  # noqa: F401  (registers the control kernels)
 import sharewalk.control.stiffness  # noqa: F401  (the steering kernels)
+import sharewalk.group.field  # noqa: F401  (the obstacle-force kernel of chapter 9)
 import sharewalk.localization  # noqa: F401  (the odometry kernel)
 import sharewalk.sim  # noqa: F401  (registers every kernel the loop uses)
 from sharewalk import kernels

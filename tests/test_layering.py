@@ -31,7 +31,9 @@ def test_core_imports_without_matplotlib():
 
 #: Layer of each package or top-level module: a part may import only lower layers (the
 #: outer layer's parts may also use each other). ``models`` must never import ``control``:
-#: ``Observation`` and ``Command`` live in ``sharewalk.contract`` below both.
+#: ``Observation`` and ``Command`` live in ``sharewalk.contract`` below both. The group
+#: layer of chapter 9 stands on the simulator (its results are ``sim.Result``) and under
+#: the figures, files and experiments.
 LAYERS = {
     "_params": 0, "contract": 0, "noise": 0, "errors": 0, "__version__": 0, "kernels": 0,
     "geometry": 1,
@@ -41,11 +43,12 @@ LAYERS = {
     "planning": 5,
     "metrics": 6,
     "sim": 7,
-    "viz": 8, "io": 8, "experiments": 8, "testing": 8,
-    "cli": 9,
-    "__init__": 10,
+    "group": 8,
+    "viz": 9, "io": 9, "experiments": 9, "testing": 9,
+    "cli": 10,
+    "__init__": 11,
 }
-OUTER = 8
+OUTER = 9
 
 
 def _imports():

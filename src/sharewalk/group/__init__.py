@@ -1,0 +1,1 @@
+"""Group guidance (thesis chapter 9)."""

@@ -1,0 +1,148 @@
+"""Parameters of the group layer (thesis chapter 9): the social forces, the cohesion,
+the authority automaton of §9.6 and the simulated users of §9.8.
+
+The thesis gives the forms of the forces (§9.4) but none of their constants, and of the
+automaton only the thresholds of Fig 9.26 (``Theta_1 = 5 deg``, ``Theta_2 = 10 deg``).
+The other values are chosen here, each in one place with its reason, in the units of the
+thesis's field: forces are dimensionless, scaled so that the attraction to the waypoint
+has magnitude ``kappa_a = 1``; only their directions and the threshold ``F_bar`` matter
+to the automaton.
+
+Distances are measured from the walker's footprint centre (the disc covering walker and
+user, :class:`~sharewalk.models.geometry.WalkerGeometry`): the "position of the human"
+of §9.4.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from .._params import ParameterError, param, validate
+
+
+@dataclass(frozen=True, kw_only=True)
+class ForceParams:
+    """``[forces]``: the social-force constants (§9.4, §9.5.2).
+
+    Magnitudes: ``|F_a| = kappa_a``; ``|F_obs| = (u0_obs / r_obs) exp(-d_obs / r_obs)``;
+    ``|F_h| = (u0_h / r_h) exp(-d_h / r_h)``. The defaults make an obstacle's push equal
+    the attraction 0.15 m from the footprint disc (d = 0.55 m), 0.29 at a 1.6 m door's
+    centre (each jamb), 0.04 in the middle of a 2.4 m corridor; and another walker's push
+    equal the attraction with 0.2 m between two footprint discs (d = 1.0 m), 0.19 at
+    1.5 m.
+    """
+
+    kappa_a: float = param(1.0, unit="", symbol="kappa_a", source="§9.4 (U_a = kappa_a d_wp); the unit of the field",
+                           doc="attraction to the current waypoint: |F_a| = kappa_a", gt=0.0, le=1e3)
+    u0_obs: float = param(3.13, unit="", symbol="U_0^obs", source="§9.4; chosen (|F_obs| = kappa_a at d = 0.55 m)",
+                          doc="strength of the obstacles' potential U_0 exp(-d/R)", ge=0.0, le=1e4)
+    r_obs: float = param(0.2, unit="m", symbol="R_obs", source="§9.4; chosen",
+                         doc="range of the obstacles' potential", gt=0.0, le=10.0)
+    u0_h: float = param(8.4, unit="", symbol="U_0^h", source="§9.4; chosen (|F_h| = kappa_a at d = 1.0 m)",
+                        doc="strength of another walker's potential", ge=0.0, le=1e4)
+    r_h: float = param(0.3, unit="m", symbol="R_h", source="§9.4; chosen",
+                       doc="range of another walker's potential", gt=0.0, le=10.0)
+    vortex: bool = param(True, unit="", source="§9.5.2",
+                         doc="add each obstacle's vortex field (its repulsion turned 90 deg towards the waypoint)")
+    obstacle_range: float = param(2.5, unit="m", symbol="", source="chosen (exp(-2.5/0.2) = 4e-6 of U_0/R)",
+                                  doc="obstacles farther than this exert no force (the field is cut off)",
+                                  gt=0.0, le=100.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class CohesionParams:
+    """``[group] cohesion``: the cohesion force of the HSFM [32] (§9.4), piecewise linear
+    in the distance ``d_c`` to the group's centroid: 0 up to ``d1``, ``f_max`` from ``d2``.
+
+    ``f_max`` above ``kappa_a`` lets the cohesion outweigh the waypoint: a walker far
+    ahead of the others is pulled back, ``h_per . h_tot < 0`` holds and it waits (§9.8.2,
+    Fig 9.24)."""
+
+    d1: float = param(1.5, unit="m", symbol="d_1", source="§9.4; chosen", doc="no cohesion within this distance "
+                      "of the centroid", gt=0.0, le=100.0)
+    d2: float = param(4.0, unit="m", symbol="d_2", source="§9.4; chosen", doc="full cohesion beyond this distance",
+                      gt=0.0, le=100.0)
+    f_max: float = param(1.5, unit="", symbol="F_c^max", source="§9.4; chosen (1.5 kappa_a: a far walker waits)",
+                         doc="largest cohesion force", ge=0.0, le=1e3)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if not self.d2 > self.d1:
+            raise ParameterError("d2", f"expected d2 > d1 (= {self.d1:g} m), got {self.d2:g}")
+
+
+@dataclass(frozen=True, kw_only=True)
+class SocialForceParams:
+    """Strategy ``"social_force"``: the authority-sharing automaton of §9.6 (Fig 9.8).
+
+    ``h_U`` is the heading of the total force, or of the permanent force near a local
+    minimum (``h_per . h_tot < 0`` or ``|F_tot| < F_bar``, §9.6.2). The robot reorients
+    the walker by (9.10) and brakes by (9.12) while ``h . h_U < cos Theta`` (entered below
+    ``cos Theta_2``, left at ``cos Theta_1``: the hysteresis of §9.6.4), and brakes alone
+    near a local minimum (§9.6.1)."""
+
+    theta1: float = param(math.radians(5.0), unit="rad", symbol="Theta_1", source="§9.6.4, Fig 9.26 (5 deg)",
+                          doc="the user gets the steering back when h . h_U >= cos Theta_1", gt=0.0,
+                          lt=math.pi / 2)
+    theta2: float = param(math.radians(10.0), unit="rad", symbol="Theta_2", source="§9.6.4, Fig 9.26 (10 deg)",
+                          doc="the robot takes the steering when h . h_U < cos Theta_2", gt=0.0, lt=math.pi / 2)
+    kappa: float = param(1.0, unit="1/s", symbol="kappa", source="(9.10); chosen (at most 2^alpha kappa rad/s)",
+                         doc="gain of the attitude controller (9.10) [rad/s]", gt=0.0, le=100.0)
+    alpha: float = param(0.25, unit="", symbol="alpha", source="(9.10), Theorem 11: alpha in (0, 1/2); chosen",
+                         doc="exponent of V in (9.10): finite-time convergence", gt=0.0, lt=0.5)
+    kappa_b: float = param(2.0, unit="1/s", symbol="kappa_b", source="(9.12); chosen",
+                           doc="braking gain: a_robot = -kappa_b v", gt=0.0, le=100.0)
+    force_min: float = param(0.2, unit="", symbol="F_bar", source="§9.6.1; chosen (0.2 kappa_a)",
+                             doc="a total force below this is a local minimum: brake, h_U = h_per", gt=0.0, le=1e3)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if not self.theta2 > self.theta1:
+            raise ParameterError("theta2", f"expected Theta_2 > Theta_1 (= {math.degrees(self.theta1):g} deg), "
+                                 f"got {math.degrees(self.theta2):g} deg")
+
+
+@dataclass(frozen=True, kw_only=True)
+class GroupUserParams:
+    """``[user]``: the simulated users of §9.8. Forward: a proportional controller to the
+    walker's ``speed_mps`` (1 m/s in the thesis), pushing only (``a_user >= 0``) and
+    limited; steering: ``"uncooperative"`` users keep ``omega = 0``, ``"cooperative"``
+    users turn towards the reference heading ``h_U`` the tablet shows (§9.8)."""
+
+    speed_gain: float = param(1.0, unit="1/s", symbol="", source="§9.8 (a proportional controller); gain chosen",
+                              doc="a_user = speed_gain (v_d - v), clipped to [0, max_accel]", gt=0.0, le=100.0)
+    max_accel: float = param(0.5, unit="m/s^2", symbol="", source="§9.2.1 (a_user >= 0 is limited); chosen",
+                             doc="largest acceleration the user gives the walker [m/s^2]", gt=0.0, le=10.0)
+    steer_gain: float = param(1.5, unit="1/s", symbol="", source="§9.8 (cooperative: reduces (9.8)); chosen",
+                              doc="cooperative users: omega = steer_gain (theta_U - theta), saturated", gt=0.0,
+                              le=100.0)
+    max_turn_rate: float = param(math.radians(60.0), unit="rad/s", symbol="", source="chosen", degrees=True,
+                                 doc="fastest turn a user makes", gt=0.0, le=10.0)
+
+    def __post_init__(self) -> None:
+        validate(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class GroupOptions:
+    """``[group]`` keys besides the route and the cohesion table."""
+
+    waypoint_radius: float = param(1.0, unit="m", symbol="", source="§9.5.1; chosen",
+                                   doc="a walker this close to its waypoint is attracted by the next one",
+                                   gt=0.0, le=100.0)
+    goal_radius: float = param(0.5, unit="m", symbol="", source="chosen",
+                               doc="a walker this close to the last waypoint has arrived (and leaves the group)",
+                               gt=0.0, le=100.0)
+    communication_range: float | None = param(
+        None, unit="m", symbol="", source="§9.8.2",
+        doc="walkers closer than this exchange positions; unset: every walker hears every other (the exact "
+            "centroid); otherwise the Metropolis consensus over the communication graph", gt=0.0, le=1e4)
+    consensus_iterations: int = param(1, unit="", symbol="", source="§9.8.2; chosen",
+                                      doc="Metropolis averaging rounds per control step", ge=1, le=1000)
+
+    def __post_init__(self) -> None:
+        validate(self)
