@@ -18,19 +18,22 @@ from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-__all__ = ["Result", "Scenario", "ScenarioError", "__version__", "load_scenario",
-           "parse_scenario", "simulate"]
+__all__ = ["GroupScenario", "Result", "Scenario", "ScenarioError", "__version__", "load_group_scenario",
+           "load_scenario", "parse_group_scenario", "parse_scenario", "simulate", "simulate_group_scenario"]
 
 _LAZY = {"Result": "sim.result", "Scenario": "sim.scenario", "ScenarioError": "sim.scenario",
-         "load_scenario": "sim.scenario", "parse_scenario": "sim.scenario", "simulate": "sim.scenario"}
+         "load_scenario": "sim.scenario", "parse_scenario": "sim.scenario", "simulate": "sim.scenario",
+         "GroupScenario": "group.scenario", "load_group_scenario": "group.scenario",
+         "parse_group_scenario": "group.scenario", "simulate_group_scenario": "group.scenario"}
 
 if TYPE_CHECKING:  # pragma: no cover
+    from .group.scenario import GroupScenario, load_group_scenario, parse_group_scenario, simulate_group_scenario
     from .sim.result import Result
     from .sim.scenario import Scenario, ScenarioError, load_scenario, parse_scenario, simulate
 
 
 #: Subpackages and modules reachable as attributes (``sharewalk.sim``) before their import.
-_SUBMODULES = ("contract", "control", "devices", "errors", "experiments", "geometry", "io", "localization",
+_SUBMODULES = ("contract", "control", "devices", "errors", "experiments", "geometry", "group", "io", "localization",
                "metrics", "models", "noise", "planning", "sim", "testing", "users", "viz", "cli")
 
 

@@ -381,15 +381,26 @@ def _metrics_table(runs: dict[str, Result]) -> Table:
     table.add_column("metric")
     for name in runs:
         table.add_column(name, justify="right")
-    keys = list(CORE_METRIC_KEYS) + sorted({k for r in runs.values() for k in r.metrics}
-                                           - set(CORE_METRIC_KEYS))
+    flat = [_flat(r.metrics) for r in runs.values()]  # nested tables as dotted keys (mode_fractions.user)
+    keys = list(CORE_METRIC_KEYS) + sorted({k for m in flat for k in m} - set(CORE_METRIC_KEYS))
     for key in keys:
         cells = []
-        for r in runs.values():
-            v = r.metrics.get(key)
+        for m in flat:
+            v = m.get(key)
             cells.append("-" if v is None else (f"{v:.4g}" if isinstance(v, float) else str(v)))
         table.add_row(key, *cells)
     return table
+
+
+def _flat(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """The metrics with nested tables flattened to dotted keys, for the printed table."""
+    out: dict[str, Any] = {}
+    for key, value in metrics.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[prefix + key] = value
+    return out
 
 
 def _finish(runs: dict[str, Result], out: FsPath, as_json: bool, figures: bool = True) -> None:
@@ -413,11 +424,35 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise CommandLineError("--batch: expected an integer >= 1")
     if args.seed is not None and args.seed < 0:
         raise CommandLineError("--seed: expected an integer >= 0")
-    from .sim.scenario import load_scenario
+    from .group.scenario import is_group_scenario, read_scenario_file
+    from .sim.scenario import parse_scenario
 
-    scenario = load_scenario(args.scenario)
+    data = read_scenario_file(args.scenario)
     out = FsPath(args.out) if args.out else FsPath("out") / FsPath(args.scenario).stem
+    if is_group_scenario(data):  # several walkers guided together (chapter 9)
+        return _run_group(data, args, out)
+    scenario = parse_scenario(data, source=str(FsPath(args.scenario)))
     result = _run_scenario(scenario, seed=args.seed, batch=args.batch, show_progress=True, keep_log=not args.no_log)
+    _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args))
+    return EXIT_OK
+
+
+def _run_group(data: dict[str, Any], args: argparse.Namespace, out: FsPath) -> int:
+    """``sharewalk run`` on a group scenario: the same flags and outputs as a single run.
+    The group loop always keeps its log; with ``--no-log`` it is dropped before writing,
+    so that ``log.npz`` and the figures are skipped as for a single run without a log."""
+    import dataclasses
+
+    from .group.scenario import parse_group_scenario, simulate_group_scenario
+
+    scenario = parse_group_scenario(data, source=str(FsPath(args.scenario)))
+    update, close = _progress(True)
+    try:
+        result = simulate_group_scenario(scenario, batch=args.batch, seed=args.seed, progress=update)
+    finally:
+        close()
+    if args.no_log:
+        result = dataclasses.replace(result, log={})
     _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args))
     return EXIT_OK
 

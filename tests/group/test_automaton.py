@@ -32,6 +32,11 @@ def forces(per=(1.0, 0.0), transient=(0.0, 0.0)):
                   nearest_walker=np.full(1, np.inf))
 
 
+def auto(q, hx, hy, f, p=P):
+    """One transition with the thresholds of ``p``."""
+    return automaton(q, hx, hy, f.total, f.permanent, math.cos(p.theta1), math.cos(p.theta2), p.force_min)
+
+
 def heading(angle):
     return np.array([math.cos(angle)]), np.array([math.sin(angle)])
 
@@ -41,33 +46,33 @@ def test_robot_takes_the_steering_strictly_below_cos_theta2():
     """'omega = omega_robot if h . h_U < cos Theta' (§9.6.3), entered at Theta_2."""
     hx, hy = heading(P.theta2)  # h . h_U = cos(Theta_2) exactly, h_U = (1, 0)
     assert hx[0] * 1.0 + hy[0] * 0.0 == math.cos(P.theta2)
-    q, lm, _, _ = automaton(np.array([False]), hx, hy, forces(), P)
+    q, lm, _, _ = auto(np.array([False]), hx, hy, forces())
     assert not q[0] and not lm[0]
     below = np.array([np.nextafter(hx[0], 0.0)])
-    q, _, _, _ = automaton(np.array([False]), below, hy, forces(), P)
+    q, _, _, _ = auto(np.array([False]), below, hy, forces())
     assert q[0]
 
 
 def test_user_gets_the_steering_back_at_cos_theta1():
     """Hysteresis Theta_2 > Theta_1 (§9.6.4): the robot steers until h . h_U >= cos Theta_1."""
     hx, hy = heading(P.theta1)
-    q, _, _, _ = automaton(np.array([True]), hx, hy, forces(), P)
+    q, _, _, _ = auto(np.array([True]), hx, hy, forces())
     assert not q[0]
-    q, _, _, _ = automaton(np.array([True]), np.array([np.nextafter(hx[0], 0.0)]), hy, forces(), P)
+    q, _, _, _ = auto(np.array([True]), np.array([np.nextafter(hx[0], 0.0)]), hy, forces())
     assert q[0]
     # between the thresholds the state is kept: robot stays robot, user stays user
     hx, hy = heading(0.5 * (P.theta1 + P.theta2))
-    assert automaton(np.array([True]), hx, hy, forces(), P)[0][0]
-    assert not automaton(np.array([False]), hx, hy, forces(), P)[0][0]
+    assert auto(np.array([True]), hx, hy, forces())[0][0]
+    assert not auto(np.array([False]), hx, hy, forces())[0][0]
 
 
 def test_local_minimum_when_the_transient_force_turns_the_total_against_the_permanent():
     """§9.6.1 case 2: brake when h_per . h_tot < 0 (strictly); then h_U = h_per (§9.6.2)."""
     hx, hy = heading(0.0)
     # F_tot = (0, 1): h_per . h_tot = 0, not below
-    q, lm, ux, uy = automaton(np.array([False]), hx, hy, forces(transient=(-1.0, 1.0)), P)
+    q, lm, ux, uy = auto(np.array([False]), hx, hy, forces(transient=(-1.0, 1.0)))
     assert not lm[0] and (ux[0], uy[0]) == (0.0, 1.0)
-    q, lm, ux, uy = automaton(np.array([False]), hx, hy, forces(transient=(np.nextafter(-1.0, -2.0), 1.0)), P)
+    q, lm, ux, uy = auto(np.array([False]), hx, hy, forces(transient=(np.nextafter(-1.0, -2.0), 1.0)))
     assert lm[0] and (ux[0], uy[0]) == (1.0, 0.0)
     assert not q[0]  # the heading is the permanent force's: braking mode, the user steers
 
@@ -76,9 +81,9 @@ def test_local_minimum_when_the_total_force_is_small():
     """§9.6.1 case 3: brake when |F_tot| < F_bar (strictly)."""
     hx, hy = heading(0.0)
     at = forces(per=(P.force_min, 0.0))
-    assert not automaton(np.array([False]), hx, hy, at, P)[1][0]
+    assert not auto(np.array([False]), hx, hy, at)[1][0]
     below = forces(per=(np.nextafter(P.force_min, 0.0), 0.0))
-    assert automaton(np.array([False]), hx, hy, below, P)[1][0]
+    assert auto(np.array([False]), hx, hy, below)[1][0]
 
 
 def test_modes_and_commands_of_the_four_states():
@@ -104,7 +109,7 @@ def test_modes_and_commands_of_the_four_states():
     still = run(0.5, v=0.0)
     assert still.actuators["brake"][0] == 1.0 and still.actuators["brake_accel"][0] == 0.0  # never backwards
     # a vanishing permanent force (the waypoint reached): a local minimum, braking, no turn
-    q, lm, ux, uy = automaton(np.array([False]), *heading(0.3), forces(per=(0.0, 0.0)), P)
+    q, lm, ux, uy = auto(np.array([False]), *heading(0.3), forces(per=(0.0, 0.0)), P)
     assert lm[0] and not q[0] and (ux[0], uy[0]) == pytest.approx((math.cos(0.3), math.sin(0.3)))
     assert MODE_BRAKING == 2 and MODE_ROBOT_MINIMUM == 1
 
@@ -122,16 +127,21 @@ def test_a_broken_observation_releases_the_walker():
 
 
 # ------------------------------------------------------------------ Theorem 11
-def _convergence_time(psi0, kappa, alpha, dt=1e-4, tol=1e-8, t_max=20.0):
-    """Integrate the heading error psi under (9.10) with h_U constant (exact rotation per step)."""
-    psi, t = psi0, 0.0
+def _convergence_times(psi0, kappa, alpha, dt=1e-4, tol=1e-8, t_max=20.0):
+    """Integrate the heading errors ``psi0`` (an array) under (9.10) with h_U constant
+    (exact rotation per step): the first time each has 1 - cos(psi) < tol."""
+    psi = np.array(psi0, dtype=float)
+    done = np.full(psi.shape, np.inf)
+    one, zero = np.ones(psi.shape), np.zeros(psi.shape)
+    t = 0.0
     while t < t_max:
-        hx, hy = np.array([math.cos(psi)]), np.array([math.sin(psi)])
-        if 1.0 - math.cos(psi) < tol:
-            return t
-        psi += attitude_rate(hx, hy, np.ones(1), np.zeros(1), kappa, alpha)[0] * dt
+        fresh = (1.0 - np.cos(psi) < tol) & np.isinf(done)
+        done[fresh] = t
+        if np.isfinite(done).all():
+            break
+        psi = psi + attitude_rate(np.cos(psi), np.sin(psi), one, zero, kappa, alpha) * dt
         t += dt
-    return math.inf
+    return done
 
 
 def _exact_time(v0, kappa, alpha, tol=1e-8):
@@ -142,34 +152,43 @@ def _exact_time(v0, kappa, alpha, tol=1e-8):
     return quad(lambda p: 1.0 / (kappa * (2.0 * math.sin(0.5 * p) ** 2) ** alpha), lo, hi, limit=200)[0]
 
 
-@pytest.mark.parametrize("alpha", [0.1, 0.25, 0.45])
-@pytest.mark.parametrize("psi0_deg", [20.0, 60.0, 89.0])
-def test_theorem11_finite_time_within_the_bound(alpha, psi0_deg):
+def _check_theorem11(alpha, psi0_deg, dt):
+    kappa = 1.0
+    psi0 = np.radians(psi0_deg)
+    v0 = 1.0 - np.cos(psi0)
+    times = _convergence_times(np.concatenate([psi0, -psi0]), kappa, alpha, dt=dt)
+    for i, v in enumerate(v0):
+        bound = v ** (0.5 - alpha) / (kappa * (0.5 - alpha))
+        exact = _exact_time(v, kappa, alpha)
+        assert exact <= bound
+        assert times[i] <= bound
+        assert times[i] == pytest.approx(exact, abs=10 * dt + 1e-3)
+        assert times[i + len(v0)] == pytest.approx(times[i], abs=2 * dt)  # both sides converge alike
+
+
+def test_theorem11_finite_time_within_the_bound():
     """Theorem 11: from V < 1, dV/dt <= -kappa V^(alpha + 1/2), so V reaches 0 by
     T = V0^(1/2 - alpha) / (kappa (1/2 - alpha)); the simulated convergence takes the
     exact time of (9.11), which is within that bound."""
-    kappa = 1.0
-    psi0 = math.radians(psi0_deg)
-    v0 = 1.0 - math.cos(psi0)
-    bound = v0 ** (0.5 - alpha) / (kappa * (0.5 - alpha))
-    exact = _exact_time(v0, kappa, alpha)
-    t = _convergence_time(psi0, kappa, alpha)
-    assert exact <= bound
-    assert t <= bound
-    assert t == pytest.approx(exact, abs=0.01)
-    for sign in (1.0, -1.0):  # both sides converge alike
-        assert _convergence_time(sign * psi0, kappa, alpha) == pytest.approx(t, abs=1e-3)
+    _check_theorem11(0.25, [20.0, 60.0, 89.0], dt=1e-3)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("psi0_deg", [120.0, 170.0, 179.0])
-def test_theorem11_from_any_heading_but_the_antipodal(psi0_deg):
+@pytest.mark.parametrize("alpha", [0.1, 0.25, 0.45])
+def test_theorem11_finite_time_for_every_alpha(alpha):
+    """Theorem 11 for alpha across (0, 1/2), finer steps."""
+    _check_theorem11(alpha, [20.0, 60.0, 89.0], dt=1e-4)
+
+
+@pytest.mark.slow
+def test_theorem11_from_any_heading_but_the_antipodal():
     """Almost global: from V >= 1 the heading still converges in finite time (the time of
     (9.11)); only h(0) . h_U = -1 stays (sign(0) = 0)."""
     alpha, kappa = 0.25, 1.0
-    psi0 = math.radians(psi0_deg)
-    t = _convergence_time(psi0, kappa, alpha)
-    assert t == pytest.approx(_exact_time(1.0 - math.cos(psi0), kappa, alpha), abs=0.02)
+    psi0 = np.radians([120.0, 170.0, 179.0])
+    times = _convergence_times(psi0, kappa, alpha)
+    for p, t in zip(psi0, times, strict=True):
+        assert t == pytest.approx(_exact_time(1.0 - math.cos(p), kappa, alpha), abs=0.02)
     assert attitude_rate(np.array([-1.0]), np.array([0.0]), np.ones(1), np.zeros(1), kappa, alpha)[0] == 0.0
 
 

@@ -119,7 +119,7 @@ def test_the_shared_cache_does_not_keep_the_map_alive():
     del m
     gc.collect()
     assert ref() is None
-    assert len(planner_module._SHARED) == n - 1
+    assert len(planner_module._SHARED) <= n - 1  # (other tests' maps may be collected too)
 
 
 def test_concurrent_first_queries_build_each_cache_once(monkeypatch):

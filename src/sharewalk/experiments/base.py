@@ -32,7 +32,10 @@ from ..errors import InputError
 @dataclass
 class ExperimentResult:
     """Outcome of an experiment: ``rows`` (the table), ``columns`` (their order),
-    ``summary`` (JSON-ready), ``figures`` (name -> callable building a Figure)."""
+    ``summary`` (JSON-ready), ``figures`` (name -> callable building a Figure),
+    ``animations`` (name -> callable writing an animation to the path it is given, without
+    suffix, and returning the file it wrote: MP4 or GIF) and ``runs`` (the simulation
+    results behind the table, by name, for whoever draws or checks more)."""
 
     name: str
     title: str
@@ -40,6 +43,8 @@ class ExperimentResult:
     columns: list[str]
     summary: dict[str, Any] = field(default_factory=dict)
     figures: dict[str, Callable[[], Figure]] = field(default_factory=dict)
+    animations: dict[str, Callable[[FsPath], FsPath]] = field(default_factory=dict)
+    runs: dict[str, Any] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -128,7 +133,7 @@ def markdown_table(rows: list[dict[str, Any]], columns: list[str]) -> str:
 
 
 def write_experiment(result: ExperimentResult, out_dir: str | FsPath) -> list[FsPath]:
-    """Write table.csv, table.md, summary.json and one PNG per figure."""
+    """Write table.csv, table.md, summary.json, one PNG per figure and each animation."""
     from ..io.outputs import json_ready
     from ..viz.plots import save
 
@@ -146,4 +151,6 @@ def write_experiment(result: ExperimentResult, out_dir: str | FsPath) -> list[Fs
         path = out / f"{name}.png"
         save(build(), str(path))
         files.append(path)
+    for name, write in result.animations.items():
+        files.append(write(out / name))
     return files

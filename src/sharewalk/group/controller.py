@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass, replace
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -44,9 +45,10 @@ from numpy.typing import ArrayLike, NDArray
 from ..contract import Command, Observation
 from ..models.geometry import WalkerGeometry
 from . import consensus
+from .automaton import attitude_rate, automaton  # noqa: F401  (re-exported: the automaton's functions)
 from .field import ObstacleField
-from .forces import Forces, heading_of, social_forces
 from .params import CohesionParams, ForceParams, GroupOptions, SocialForceParams
+from .step import PARAMS, ROWS, field_arrays, social_force_step
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -69,28 +71,6 @@ class GroupControlState:
     py: FloatArray
     present: BoolArray         # took part at the last step
     arrived: BoolArray
-
-
-def attitude_rate(hx: FloatArray, hy: FloatArray, ux: FloatArray, uy: FloatArray, kappa: float,
-                  alpha: float) -> FloatArray:
-    """(9.10): ``omega = -kappa V^alpha sign(h_U^x h^y - h_U^y h^x)``, ``V = 1 - h . h_U``."""
-    v = np.maximum(1.0 - (hx * ux + hy * uy), 0.0)
-    return -kappa * v**alpha * np.sign(ux * hy - uy * hx)
-
-
-def automaton(q: BoolArray, hx: FloatArray, hy: FloatArray, forces: Forces, params: SocialForceParams
-              ) -> tuple[BoolArray, BoolArray, FloatArray, FloatArray]:
-    """One transition of Fig 9.8: ``(q, lm, h_U)`` from the last ``q``, the heading
-    ``h = (hx, hy)`` and the forces. A vanishing permanent force (the thesis's waypoints
-    and vortex fields exclude it) gives ``h_per = h``: no reorientation, and braking."""
-    tx, ty, tmag = heading_of(*forces.total)
-    px, py, pmag = heading_of(*forces.permanent)
-    px, py = np.where(pmag > 0.0, px, hx), np.where(pmag > 0.0, py, hy)
-    lm = (px * tx + py * ty < 0.0) | (tmag < params.force_min) | (pmag == 0.0)
-    ux, uy = np.where(lm, px, tx), np.where(lm, py, ty)
-    c = hx * ux + hy * uy
-    q_next = np.where(q, c < math.cos(params.theta1), c < math.cos(params.theta2))
-    return q_next, lm, ux, uy
 
 
 class SocialForceController:
@@ -127,6 +107,16 @@ class SocialForceController:
         self.options = options or GroupOptions()
         self.field = field
         self.geometry = geometry or WalkerGeometry()
+        p, f, c, o = self.params, self.forces, self.cohesion, self.options
+        values = {"footprint_offset": self.geometry.footprint_offset, "kappa_a": f.kappa_a, "u0_obs": f.u0_obs,
+                  "r_obs": f.r_obs, "obstacle_range": f.obstacle_range if field is None else field.range_m,
+                  "vortex": float(f.vortex), "u0_h": f.u0_h, "r_h": f.r_h, "d1": c.d1, "d2": c.d2, "f_max": c.f_max,
+                  "cos_theta1": math.cos(p.theta1), "cos_theta2": math.cos(p.theta2), "kappa": p.kappa,
+                  "alpha": p.alpha, "kappa_b": p.kappa_b, "force_min": p.force_min,
+                  "waypoint_radius": o.waypoint_radius, "goal_radius": o.goal_radius}
+        #: The scalar parameters of the compiled step (:data:`~sharewalk.group.step.PARAMS`).
+        self.prm = np.array([values[name] for name in PARAMS], dtype=float)
+        self._field_arrays: tuple[Any, ...] = field_arrays(field)
 
     @property
     def plot_thresholds(self) -> Mapping[str, float]:
@@ -164,43 +154,30 @@ class SocialForceController:
     def step(self, state: GroupControlState, observation: Observation, dt: float
              ) -> tuple[GroupControlState, Command]:
         ok = _finite(observation)
-        x, y = np.where(ok, observation.x, 0.0), np.where(ok, observation.y, 0.0)
-        theta, v = np.where(ok, observation.theta, 0.0), np.where(ok, observation.v, 0.0)
-        px, py = self.force_point(x, y, theta)
-        waypoint, arrived = self._navigate(state, px, py, ok)
-        present = ok & ~arrived
-        cx, cy = self._centroid(state, px, py, present)
-        wx, wy = self.waypoints[waypoint, 0], self.waypoints[waypoint, 1]
-        f = social_forces(px, py, wx, wy, cx, cy, present, self.group_size, self.field, self.forces, self.cohesion)
-        hx, hy = np.cos(theta), np.sin(theta)
-        q, lm, ux, uy = automaton(state.q, hx, hy, f, self.params)
-        q &= present
-        lm &= present
-        omega = np.where(q, attitude_rate(hx, hy, ux, uy, self.params.kappa, self.params.alpha), 0.0)
-        brake = q | lm
-        a_robot = np.where(brake & (v > 0.0), -self.params.kappa_b * v, 0.0)
-        mode = np.where(lm, np.where(q, MODE_ROBOT_MINIMUM, MODE_BRAKING), np.where(q, MODE_ROBOT, MODE_USER))
-        mode = np.where(present, mode, 0)
-        authority = np.where(q, 1.0, np.where(lm, 0.5, 0.0))
-        heading_ref = np.where(present, np.arctan2(uy, ux), theta)
-        e = np.where(present, np.arctan2(hx * uy - hy * ux, hx * ux + hy * uy), 0.0)  # h_U relative to h
-        ftx, fty = f.total
-        fpx, fpy = f.permanent
-        signals = {
-            "mode": mode.astype(float), "q": q.astype(float), "lm": lm.astype(float), "e_theta": -e,
-            "waypoint": waypoint.astype(float), "centroid_x": cx, "centroid_y": cy,
-            "F_tot_x": ftx, "F_tot_y": fty, "F_per_x": fpx, "F_per_y": fpy,
-            "F_a_x": f.a[0], "F_a_y": f.a[1], "F_obs_x": f.obs[0], "F_obs_y": f.obs[1],
-            "F_vortex_x": f.vortex[0], "F_vortex_y": f.vortex[1], "F_h_x": f.h[0], "F_h_y": f.h[1],
-            "F_c_x": f.c[0], "F_c_y": f.c[1], "arrived": arrived.astype(float),
-            "obstacle_distance": f.obstacle_distance, "nearest_walker": f.nearest_walker,
-            "force_x": px, "force_y": py,
-        }
-        cmd = Command(authority=authority, omega=omega,
-                      actuators={"brake": brake.astype(float), "brake_accel": a_robot, "steer": q.astype(float),
-                                 "heading_ref": heading_ref},
+        x, y, theta, v = (np.ascontiguousarray(a, dtype=float) for a in observation[1:5])
+        if self.options.communication_range is None:  # the exact centroid, in the compiled step
+            cx = cy = state.cx
+            exact = True
+        else:  # the Metropolis consensus over the communication graph
+            px, py = self.force_point(np.where(ok, x, 0.0), np.where(ok, y, 0.0), np.where(ok, theta, 0.0))
+            waypoint, arrived = self._navigate(state, px, py, ok)
+            cx, cy = self._centroid(state, px, py, ok & ~arrived)
+            exact = False
+        out = social_force_step(x, y, theta, v, state.q.astype(float), state.waypoint.astype(float),
+                                state.arrived.astype(float), cx, cy, self.waypoints, *self._field_arrays,
+                                self.group_size, exact, self.prm)
+        rows = dict(zip(ROWS, out, strict=True))
+        q, present, arrived = rows["q"] > 0.5, rows["present"] > 0.5, rows["arrived"] > 0.5
+        signals = {"mode": rows["mode"], "q": rows["q"], "lm": rows["lm"], "e_theta": rows["e_theta"],
+                   "waypoint": rows["waypoint"], "centroid_x": rows["cx"], "centroid_y": rows["cy"],
+                   "arrived": rows["arrived"]}
+        signals.update({name: rows[name] for name in _FORCE_SIGNALS})
+        cmd = Command(authority=rows["authority"], omega=rows["omega"],
+                      actuators={"brake": rows["brake"], "brake_accel": rows["a_robot"], "steer": rows["q"],
+                                 "heading_ref": rows["heading_ref"]},
                       signals=signals)
-        new = replace(state, q=q, waypoint=waypoint, cx=cx, cy=cy, px=px, py=py, present=present, arrived=arrived)
+        new = replace(state, q=q, waypoint=rows["waypoint"].astype(np.int64), cx=rows["cx"], cy=rows["cy"],
+                      px=rows["force_x"], py=rows["force_y"], present=present, arrived=arrived)
         return new, cmd
 
     def _navigate(self, state: GroupControlState, px: FloatArray, py: FloatArray, ok: BoolArray
@@ -241,6 +218,12 @@ class SocialForceController:
         cx = np.where(whole, ex, cx)
         cy = np.where(whole, ey, cy)
         return np.where(present, cx, px), np.where(present, cy, py)
+
+
+#: Step rows logged as signals under their own names: the forces and where they act.
+_FORCE_SIGNALS = ("F_tot_x", "F_tot_y", "F_per_x", "F_per_y", "F_a_x", "F_a_y", "F_obs_x", "F_obs_y", "F_vortex_x",
+                  "F_vortex_y", "F_h_x", "F_h_y", "F_c_x", "F_c_y", "obstacle_distance", "nearest_walker",
+                  "force_x", "force_y")
 
 
 def _finite(obs: Observation) -> BoolArray:

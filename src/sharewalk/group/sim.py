@@ -29,14 +29,17 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from .. import kernels
 from .._params import ParameterError, param, validate
 from ..contract import Observation
+from ..geometry.angles import wrap_angle
 from ..geometry.path import Path
+from ..kernels import kernel
 from ..metrics.core import compute_metrics
 from ..models.acceleration import AccelerationWalker, AccelState
 from ..sim.result import Result
 from . import consensus
-from .controller import MODE_ROLES, SocialForceController
+from .controller import MODE_BRAKING, MODE_ROBOT, MODE_ROBOT_MINIMUM, MODE_USER, SocialForceController
 from .users import GroupUsers
 
 FloatArray = NDArray[np.float64]
@@ -78,17 +81,91 @@ class GroupSimSettings:
         return max(1, math.ceil(batch * (self.steps + 1) / AUTO_LOG_ROWS))
 
 
-class _Accumulators:
-    """The group metrics counted at every step (not only the logged ones)."""
+#: Rows of the per-step group statistics (:func:`step_statistics`), counted at every step.
+STAT_ROWS = ("min_clearance", "min_walker", "collided", "steps", "user", "robot", "braking", "max_spread")
 
-    def __init__(self, batch: int) -> None:
-        self.min_clearance = np.full(batch, np.inf)
-        self.min_walker = np.full(batch, np.inf)
-        self.collided = np.zeros(batch, dtype=bool)
-        self.arrival = np.full(batch, np.nan)
-        self.roles = {role: np.zeros(batch, dtype=np.int64) for role in ("user", "robot", "braking")}
-        self.steps = np.zeros(batch, dtype=np.int64)
-        self.max_spread = np.zeros(batch)
+
+def initial_statistics(batch: int) -> FloatArray:
+    acc = np.zeros((len(STAT_ROWS), batch))
+    acc[0:2] = np.inf
+    return acc
+
+
+def step_statistics_reference(acc: FloatArray, active: FloatArray, obstacle_distance: FloatArray,
+                              nearest: FloatArray, mode: FloatArray, fx: FloatArray, fy: FloatArray, radius: float,
+                              group_size: int) -> FloatArray:
+    """The statistics ``acc`` (rows :data:`STAT_ROWS`) updated with one step of the
+    ``active`` walkers: the footprint's clearance from the obstacles and the distance
+    between footprint centres (a contact: clearance < 0 or two discs overlapping), the
+    steps in each role (:data:`~sharewalk.group.controller.MODE_ROLES`), the largest
+    distance of a walker from its group's centroid (of the active walkers)."""
+    on = active > 0.5
+    out = acc.copy()
+    clearance = np.where(on, obstacle_distance - radius, np.inf)
+    near = np.where(on, nearest, np.inf)
+    out[0] = np.fmin(acc[0], clearance)
+    out[1] = np.fmin(acc[1], near)
+    out[2] = np.where(on & ((clearance < 0.0) | (near < 2.0 * radius)), 1.0, acc[2])
+    out[3] = acc[3] + on
+    out[4] = acc[4] + (on & (mode == MODE_USER))
+    out[5] = acc[5] + (on & ((mode == MODE_ROBOT) | (mode == MODE_ROBOT_MINIMUM)))
+    out[6] = acc[6] + (on & (mode == MODE_BRAKING))
+    cx, cy = consensus.exact_centroid(fx, fy, on, group_size)
+    spread = np.where(on, np.hypot(fx - cx, fy - cy), 0.0)
+    out[7] = np.maximum(acc[7], spread)
+    return out
+
+
+def _statistics_example() -> tuple[object, ...]:
+    acc = initial_statistics(6)
+    acc[2, 1] = 1.0
+    acc[7, 0] = 0.5
+    active = np.array([1.0, 1.0, 0.0, 1.0, 1.0, 1.0])
+    dist = np.array([0.3, 0.5, np.nan, 0.41, 2.0, np.inf])
+    near = np.array([1.0, 0.7, np.inf, 2.0, 3.0, np.inf])
+    mode = np.array([4.0, 3.0, 0.0, 2.0, 1.0, 4.0])
+    fx = np.array([0.0, 1.0, 5.0, 2.0, 0.0, -1.0])
+    fy = np.array([0.0, 0.0, 5.0, 1.0, 3.0, 0.0])
+    return (acc, active, dist, near, mode, fx, fy, 0.4, 3)
+
+
+@kernel("group.step_statistics", step_statistics_reference, example=_statistics_example)
+def step_statistics(acc: FloatArray, active: FloatArray, obstacle_distance: FloatArray, nearest: FloatArray,
+                    mode: FloatArray, fx: FloatArray, fy: FloatArray, radius: float, group_size: int) -> FloatArray:
+    b = len(active)
+    out = acc.copy()
+    n = group_size
+    for g in range(b // n):
+        sx = 0.0
+        sy = 0.0
+        cnt = 0
+        for i in range(g * n, g * n + n):
+            if active[i] > 0.5:
+                sx += fx[i]
+                sy += fy[i]
+                cnt += 1
+        for i in range(g * n, g * n + n):
+            if not active[i] > 0.5:
+                continue
+            clearance = obstacle_distance[i] - radius
+            if clearance < out[0, i]:
+                out[0, i] = clearance
+            if nearest[i] < out[1, i]:
+                out[1, i] = nearest[i]
+            if clearance < 0.0 or nearest[i] < 2.0 * radius:
+                out[2, i] = 1.0
+            out[3, i] += 1.0
+            m = mode[i]
+            if m == 4.0:
+                out[4, i] += 1.0
+            elif m == 3.0 or m == 1.0:
+                out[5, i] += 1.0
+            elif m == 2.0:
+                out[6, i] += 1.0
+            spread = math.hypot(fx[i] - sx / cnt, fy[i] - sy / cnt)
+            if spread > out[7, i]:
+                out[7, i] = spread
+    return out
 
 
 def simulate_group(controller: SocialForceController, users: GroupUsers, pose: ArrayLike,
@@ -102,6 +179,7 @@ def simulate_group(controller: SocialForceController, users: GroupUsers, pose: A
     the core metrics measure against (default: the line through the waypoints); ``world``
     (a :class:`~sharewalk.sim.world.World`) is drawn by the figures.
     """
+    kernels.activate()  # the compiled kernels, as the single-walker loop (sharewalk.kernels)
     settings = settings or GroupSimSettings()
     walker = walker or AccelerationWalker(controller.geometry)
     p0 = np.asarray(pose, dtype=float).reshape(-1, 3)
@@ -119,7 +197,9 @@ def simulate_group(controller: SocialForceController, users: GroupUsers, pose: A
     omega = np.zeros(b)
     obs = walker.observe(state, 0.0, omega)
     cstate = controller.init(b, obs)
-    acc = _Accumulators(b)
+    acc = initial_statistics(b)
+    arrival = np.full(b, np.nan)
+    n = controller.group_size
     log = _Log(steps // every + 1, b)
     proj = route.project(state.x, state.y)
     t = 0.0
@@ -129,33 +209,40 @@ def simulate_group(controller: SocialForceController, users: GroupUsers, pose: A
         obs = Observation(t=t, x=state.x + nan, y=state.y + nan, theta=state.theta + nan, v=state.v, omega=omega)
         cstate, cmd = controller.step(cstate, obs, dt)
         sig = cmd.signals
-        _count(acc, active, sig, radius, controller.group_size, state)
+        acc = step_statistics(acc, active.astype(float), sig["obstacle_distance"], sig["nearest_walker"],
+                              sig["mode"], sig["force_x"], sig["force_y"], radius, n)
         if settings.stop_on_collision:
-            active &= ~acc.collided
+            active &= acc[2] < 0.5
         arrived = controller.arrived(cstate) & active
-        acc.arrival[arrived & np.isnan(acc.arrival)] = t
-        active &= ~arrived
-        cues = {name: cmd.actuators[name] for name in controller.cues}
-        intent = users.step(obs, cues)
+        if arrived.any():
+            arrival[arrived & np.isnan(arrival)] = t
+            active &= ~arrived
+        intent = users.step(obs, {name: cmd.actuators[name] for name in controller.cues})
         new, motion = walker.step(state, intent, cmd, dt)
         if k % every == 0:
-            proj = route.project(state.x, state.y) if k % (25 * every) == 0 else route.track(state.x, state.y, proj)
+            # tracked locally between logged rows a step apart, searched globally otherwise
+            proj = (route.track(state.x, state.y, proj) if every == 1 and k % 25
+                    else route.project(state.x, state.y))
             log.write(t, state, omega, active, cmd, motion, proj)
-        keep = active
-        state = AccelState(*(np.where(keep, n, o) for n, o in zip(new, state, strict=True)))
-        state = state._replace(v=np.where(keep, state.v, 0.0))
-        omega = np.where(keep, motion.omega, 0.0)
+        if active.all():
+            state, omega = new, motion.omega
+        else:
+            state = AccelState(np.where(active, new.x, state.x), np.where(active, new.y, state.y),
+                               np.where(active, new.theta, state.theta), np.where(active, new.v, 0.0))
+            omega = np.where(active, motion.omega, 0.0)
         if progress is not None and k % 2000 == 0:
             progress(k / steps)
         if not active.any():
             break
     columns = log.columns()
-    completed = ~np.isnan(acc.arrival)
+    completed = ~np.isnan(arrival)
+    stats = dict(zip(STAT_ROWS, acc, strict=True))
+    obstacles = world is not None or controller.field is not None
     metrics, per = compute_metrics(columns, path_length=route.length, dt=every * dt, completed=completed,
-                                   collided=acc.collided,
-                                   min_clearance=None if world is None and controller.field is None else acc.min_clearance,
-                                   steps=acc.steps, step_dt=dt)
-    metrics.update(group_metrics(acc, controller.group_size))
+                                   collided=stats["collided"] > 0.5,
+                                   min_clearance=stats["min_clearance"] if obstacles else None,
+                                   steps=stats["steps"].astype(np.int64), step_dt=dt)
+    metrics.update(group_metrics(stats, arrival, n, obstacles))
     result_info = {"strategy": "social_force", "vehicle": walker.name, "group_size": controller.group_size,
                    "groups": b // controller.group_size, "waypoints": controller.waypoints.tolist(),
                    "plots": ("group",), "thresholds": dict(controller.plot_thresholds)}
@@ -166,61 +253,76 @@ def simulate_group(controller: SocialForceController, users: GroupUsers, pose: A
                   info=result_info)
 
 
-def _route(waypoints: FloatArray, pose: FloatArray) -> Path:
-    """The line of the group's start and its waypoints: a G1 spline through the start's
-    centroid and the waypoints (the reference of ``l_y``)."""
-    start = pose[:, :2].mean(axis=0)
-    pts = np.vstack([start, waypoints])
+#: Radius [m] of the arcs that round the corners of the default route (:func:`polyline_route`).
+ROUTE_CORNER_RADIUS_M = 0.3
+
+
+def polyline_route(points: ArrayLike, radius: float = ROUTE_CORNER_RADIUS_M) -> Path:
+    """The polyline through ``points`` with its corners rounded by arcs of ``radius``
+    (smaller where the segments are too short): the reference the group's lateral error
+    ``l_y`` is measured against (the social force, not a path, guides the walkers). A
+    U-turn corner (within a milliradian of pi) is rounded as a half circle."""
+    pts = np.asarray(points, dtype=float).reshape(-1, 2)
     keep = np.concatenate([[True], np.hypot(*np.diff(pts, axis=0).T) > 1e-6])
     pts = pts[keep]
     if len(pts) < 2:
         pts = np.vstack([pts, pts[-1] + [1.0, 0.0]])
-    return Path.from_waypoints(pts)
+    seg = np.diff(pts, axis=0)
+    lengths = np.hypot(seg[:, 0], seg[:, 1])
+    headings = np.arctan2(seg[:, 1], seg[:, 0])
+    turns = np.array([wrap_angle(headings[i] - headings[i - 1]) for i in range(1, len(headings))])
+    turns = np.clip(turns, -math.pi + 1e-3, math.pi - 1e-3)
+    tangent = np.zeros(len(pts))
+    radii = np.zeros(len(pts))
+    for i, phi in enumerate(turns, start=1):
+        if abs(phi) < 1e-9:
+            continue
+        t = math.tan(abs(phi) / 2.0)
+        r = min(radius, 0.5 * min(lengths[i - 1], lengths[i]) / t)
+        radii[i], tangent[i] = r, r * t
+    pieces: list[tuple[float, float, float]] = []
+    for i, length in enumerate(lengths):
+        straight = length - tangent[i] - tangent[i + 1]
+        if straight > 1e-9:
+            pieces.append((straight, 0.0, 0.0))
+        if i + 1 < len(lengths) and radii[i + 1] > 0.0:
+            phi = turns[i]
+            pieces.append((radii[i + 1] * abs(phi), math.copysign(1.0 / radii[i + 1], phi), 0.0))
+    return Path.from_pieces(pts[0, 0], pts[0, 1], headings[0], pieces)
 
 
-def _count(acc: _Accumulators, active: NDArray[np.bool_], sig: dict[str, FloatArray], radius: float, n: int,
-           state: AccelState) -> None:
-    clearance = np.asarray(sig["obstacle_distance"]) - radius
-    nearest = np.asarray(sig["nearest_walker"])
-    clearance = np.where(active, clearance, np.inf)
-    gap = np.where(active, nearest - 2.0 * radius, np.inf)
-    acc.min_clearance = np.fmin(acc.min_clearance, clearance)
-    acc.min_walker = np.fmin(acc.min_walker, np.where(active, nearest, np.inf))
-    acc.collided |= active & ((clearance < 0.0) | (gap < 0.0))
-    mode = np.asarray(sig["mode"]).astype(int)
-    for m, role in MODE_ROLES.items():
-        acc.roles[role] += active & (mode == m)
-    acc.steps += active
-    fx = np.asarray(sig["force_x"])
-    fy = np.asarray(sig["force_y"])
-    cx, cy = consensus.exact_centroid(fx, fy, active, n)
-    spread = np.where(active, np.hypot(fx - cx, fy - cy), 0.0)
-    acc.max_spread = np.maximum(acc.max_spread, np.nan_to_num(spread))
+def _route(waypoints: FloatArray, pose: FloatArray) -> Path:
+    """The default route: from the group's start (the centroid of the poses) through the
+    waypoints, corners rounded (:func:`polyline_route`)."""
+    return polyline_route(np.vstack([pose[:, :2].mean(axis=0), waypoints]))
 
 
-def group_metrics(acc: _Accumulators, group_size: int) -> dict[str, Any]:
-    """The metrics over the group(s): ``collisions`` (walkers whose footprint touched an
+def group_metrics(stats: dict[str, FloatArray], arrival: FloatArray, group_size: int, obstacles: bool = True
+                  ) -> dict[str, Any]:
+    """The metrics over the group(s), from the :func:`step_statistics` by row name and
+    the arrival times (NaN: not arrived): ``collisions`` (walkers whose footprint touched an
     obstacle or another walker), ``min_clearance_m`` (footprint to the obstacles),
     ``min_walker_distance_m`` (between footprint centres), ``goal_reached_fraction``,
     ``time_to_goal_s`` (the mean arrival time of the walkers that arrived),
     ``group_time_to_goal_s`` (the last arrival, ``None`` unless every walker arrived),
     ``mode_fractions`` (user, robot, braking: shares of the walker-steps),
     ``max_group_spread_m`` (the largest distance of a walker from its group's centroid)."""
-    arrived = ~np.isnan(acc.arrival)
-    total = max(int(acc.steps.sum()), 1)
-    finite = np.isfinite(acc.min_walker)
-    clear = np.isfinite(acc.min_clearance)
+    arrived = ~np.isnan(arrival)
+    steps = stats["steps"]
+    total = max(float(steps.sum()), 1.0)
+    near = stats["min_walker"]
+    clear = stats["min_clearance"]
     return {
-        "collisions": int(acc.collided.sum()),
-        "min_clearance_m": float(acc.min_clearance[clear].min()) if clear.any() else None,
-        "min_walker_distance_m": float(acc.min_walker[finite].min()) if finite.any() else None,
+        "collisions": int((stats["collided"] > 0.5).sum()),
+        "min_clearance_m": float(clear[np.isfinite(clear)].min()) if obstacles and np.isfinite(clear).any() else None,
+        "min_walker_distance_m": float(near[np.isfinite(near)].min()) if np.isfinite(near).any() else None,
         "goal_reached_fraction": float(arrived.mean()),
-        "time_to_goal_s": float(acc.arrival[arrived].mean()) if arrived.any() else None,
-        "group_time_to_goal_s": float(acc.arrival.max()) if arrived.all() else None,
-        "mode_fractions": {role: float(c.sum()) / total for role, c in acc.roles.items()},
-        "max_group_spread_m": float(acc.max_spread.max()),
+        "time_to_goal_s": float(arrival[arrived].mean()) if arrived.any() else None,
+        "group_time_to_goal_s": float(arrival.max()) if arrived.all() else None,
+        "mode_fractions": {role: float(stats[role].sum()) / total for role in ("user", "robot", "braking")},
+        "max_group_spread_m": float(stats["max_spread"].max()),
         "group_size": group_size,
-        "groups": len(acc.steps) // group_size,
+        "groups": len(steps) // group_size,
     }
 
 

@@ -1,6 +1,7 @@
 """Writing run outputs: ``metrics.json``, ``log.npz``, ``trajectory.png``, ``errors.png``
 (and ``wheels.png`` for walkers with motorized rear wheels, ``steering.png`` and
-``currents.png`` for the motorized front steering).
+``currents.png`` for the motorized front steering, ``group.png`` and ``group_modes.png``
+for a group of walkers, chapter 9).
 
 ``log.npz`` is columnar and loads in one call: ``np.load("log.npz")`` gives a mapping of
 ``(T, B)`` arrays (for several runs, keys are prefixed ``<run>/``).
@@ -77,8 +78,9 @@ def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result], *, figures:
     metrics = results[0].metrics if single else {n: runs[n].metrics for n in names}
     wheels = all("wheels" in r.info.get("plots", ()) for r in results)  # motorized rear wheels (Fig 6.8)
     steering = single and "steering" in results[0].info.get("plots", ())  # steering motors (Figs 7.14, 7.21)
+    group = single and "group" in results[0].info.get("plots", ())  # a group of walkers (chapter 9)
     names_of_figures = ("trajectory", "errors") + (("wheels",) if wheels else ()) + (
-        ("steering", "currents") if steering else ())
+        ("steering", "currents") if steering else ()) + (("group", "group_modes") if group else ())
     files = OutputFiles({"metrics": out / "metrics.json"})
     files["metrics"].write_text(json.dumps(json_ready(metrics), indent=2) + "\n", encoding="utf-8")
     if not all(r.has_log for r in results):
@@ -107,6 +109,11 @@ def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result], *, figures:
         w = results[0].walker(0)
         save(plot_steering({names[0]: w}), str(files["steering"]))
         save(plot_currents({names[0]: w}), str(files["currents"]))
+    if group:
+        from ..viz.group import plot_group, plot_group_modes
+
+        save(plot_group(results[0]), str(files["group"]))
+        save(plot_group_modes(results[0]), str(files["group_modes"]))
     return files
 
 

@@ -18,12 +18,14 @@ steering disengaged, the user in control, as a fault must.
 
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..contract import Command, Observation
+from ..kernels import kernel, prange
 from .geometry import WalkerGeometry
 from .kinematics import unicycle_step
 
@@ -61,6 +63,74 @@ class AccelMotion(NamedTuple):
     steering: NDArray[np.bool_]
 
 
+def acceleration_step_reference(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatArray, a_user: FloatArray,
+                                omega_user: FloatArray, brake: FloatArray, a_robot: FloatArray, steer: FloatArray,
+                                omega_robot: FloatArray, dt: float) -> FloatArray:
+    """Rows ``x, y, theta, v, a, omega, braking, steering`` after one step (module
+    docstring): the modes of (9.2)-(9.3), the speed integrated by Euler and clipped at
+    0, the pose by the RK2 scheme of §3.2 with the step's mean speed."""
+    valid = np.isfinite(brake) & np.isfinite(a_robot) & np.isfinite(steer) & np.isfinite(omega_robot)
+    braking = valid & (brake > 0.5)
+    steering = valid & (steer > 0.5)
+    a_user = np.where(np.isfinite(a_user) & (a_user > 0.0), a_user, 0.0)
+    omega_user = np.where(np.isfinite(omega_user), omega_user, 0.0)
+    # braking: never below zero speed, never backwards (a_robot = 0 once v <= 0)
+    a_brake = np.where(v > 0.0, np.maximum(np.minimum(a_robot, 0.0), -v / dt), 0.0)
+    a = np.where(braking, a_brake, a_user)
+    omega = np.where(steering, omega_robot, omega_user)
+    v_next = np.maximum(v + a * dt, 0.0)
+    xn, yn, thn = unicycle_step(x, y, theta, 0.5 * (v + v_next), omega, dt)
+    return np.stack([xn, yn, thn, v_next, a, omega, braking.astype(float), steering.astype(float)])
+
+
+def _step_example() -> tuple[object, ...]:
+    n = 8
+    z = np.zeros(n)
+    nan = float("nan")
+    return (z.copy(), z.copy(), np.linspace(-3, 3, n), np.array([0.0, 0.5, 1.0, 0.01, 2.0, 0.3, 0.0, 1.2]),
+            np.array([0.4, -1.0, nan, 2.0, 0.1, np.inf, 0.2, 0.0]), np.array([0.1, nan, 0.3, -0.2, 0.0, 1.0, 2.0, 0.5]),
+            np.array([0.0, 1.0, 1.0, 1.0, nan, 0.0, 1.0, 0.0]), np.array([-1.0, -2.0, 0.5, -9.0, -1.0, 0.0, -1.0, nan]),
+            np.array([0.0, 1.0, 0.0, 1.0, 1.0, 0.0, 1.0, 1.0]), np.array([0.5, -0.3, 0.2, nan, 0.1, 0.0, 0.7, 0.2]), 0.01)
+
+
+@kernel("models.acceleration_step", acceleration_step_reference, example=_step_example, parallel=True, batch_arg=0)
+def acceleration_step(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatArray, a_user: FloatArray,
+                      omega_user: FloatArray, brake: FloatArray, a_robot: FloatArray, steer: FloatArray,
+                      omega_robot: FloatArray, dt: float) -> FloatArray:
+    n = len(x)
+    out = np.empty((8, n))
+    for j in prange(n):
+        valid = (math.isfinite(brake[j]) and math.isfinite(a_robot[j]) and math.isfinite(steer[j])
+                 and math.isfinite(omega_robot[j]))
+        braking = valid and brake[j] > 0.5
+        steering = valid and steer[j] > 0.5
+        au = a_user[j] if (math.isfinite(a_user[j]) and a_user[j] > 0.0) else 0.0
+        wu = omega_user[j] if math.isfinite(omega_user[j]) else 0.0
+        vj = v[j]
+        if braking:
+            a = max(min(a_robot[j], 0.0), -vj / dt) if vj > 0.0 else 0.0
+        else:
+            a = au
+        w = omega_robot[j] if steering else wu
+        vn = max(vj + a * dt, 0.0)
+        mid = theta[j] + 0.5 * w * dt
+        ds = 0.5 * (vj + vn) * dt
+        out[0, j] = x[j] + ds * math.cos(mid)
+        out[1, j] = y[j] + ds * math.sin(mid)
+        out[2, j] = theta[j] + w * dt
+        out[3, j] = vn
+        out[4, j] = a
+        out[5, j] = w
+        out[6, j] = 1.0 if braking else 0.0
+        out[7, j] = 1.0 if steering else 0.0
+    return out
+
+
+def _batch(a: object, b: int) -> FloatArray:
+    arr = np.asarray(a, dtype=float)
+    return arr if arr.shape == (b,) else np.broadcast_to(arr, (b,)).copy()
+
+
 class AccelerationWalker:
     """The chapter-9 walker: braked rear wheels and motorized steering (§9.2.1).
 
@@ -87,23 +157,12 @@ class AccelerationWalker:
              ) -> tuple[AccelState, AccelMotion]:
         b = len(state.x)
         act = command.actuators
-        brake = np.asarray(act.get("brake", np.zeros(b)), dtype=float)
-        a_robot = np.asarray(act.get("brake_accel", np.zeros(b)), dtype=float)
-        steer = np.asarray(act.get("steer", np.zeros(b)), dtype=float)
-        omega_robot = np.asarray(command.omega, dtype=float)
-        valid = np.isfinite(brake) & np.isfinite(a_robot) & np.isfinite(steer) & np.isfinite(omega_robot)
-        braking = valid & (brake > 0.5)
-        steering = valid & (steer > 0.5)
-        a_user = np.maximum(np.nan_to_num(np.asarray(intent.a, dtype=float), nan=0.0, posinf=0.0, neginf=0.0), 0.0)
-        omega_user = np.nan_to_num(np.asarray(intent.omega, dtype=float), nan=0.0, posinf=0.0, neginf=0.0)
-        v = state.v
-        # braking: never below zero speed, never backwards (a_robot = 0 once v <= 0)
-        a_brake = np.where(v > 0.0, np.maximum(np.minimum(a_robot, 0.0), -v / dt), 0.0)
-        a = np.where(braking, a_brake, a_user)
-        omega = np.where(steering, np.where(valid, omega_robot, 0.0), omega_user)
-        v_next = np.maximum(v + a * dt, 0.0)
-        x, y, theta = unicycle_step(state.x, state.y, state.theta, 0.5 * (v + v_next), omega, dt)
-        return AccelState(x, y, theta, v_next), AccelMotion(a, omega, v_next, braking, steering)
+        z = np.zeros(b)
+        out = acceleration_step(state.x, state.y, state.theta, state.v, _batch(intent.a, b), _batch(intent.omega, b),
+                                _batch(act.get("brake", z), b), _batch(act.get("brake_accel", z), b),
+                                _batch(act.get("steer", z), b), _batch(command.omega, b), float(dt))
+        return (AccelState(out[0], out[1], out[2], out[3]),
+                AccelMotion(out[4], out[5], out[3], out[6] > 0.5, out[7] > 0.5))
 
     def observe(self, state: AccelState, t: float, omega: FloatArray | None = None) -> Observation:
         """The controller's view: the true pose and speed (and the last ``omega``)."""

@@ -26,6 +26,8 @@ PLOT_KINDS: dict[str, tuple[str, str, str]] = {
     "wheels": ("sharewalk.viz.plots", "plot_wheel_speeds", "result"),
     "steering": ("sharewalk.viz.steering", "plot_steering", "walker"),
     "currents": ("sharewalk.viz.steering", "plot_currents", "walker"),
+    "group": ("sharewalk.viz.group", "plot_group", "result"),
+    "group_modes": ("sharewalk.viz.group", "plot_group_modes", "result"),
 }
 
 
@@ -89,7 +91,9 @@ class Result:
         coloured by who holds the authority), ``"errors"`` (``e_theta`` and ``l_y``
         against time, with the thresholds), ``"wheels"`` (rear wheel speeds, diff-drive
         walkers), ``"steering"`` and ``"currents"`` (front-steering walkers, of walker
-        ``walker=0``). ``kwargs`` go to the function of :mod:`sharewalk.viz` that draws it
+        ``walker=0``), ``"group"`` and ``"group_modes"`` (group runs of chapter 9: the walkers
+coloured by mode with the centroid and the forces, the modes and speeds against time).
+``kwargs`` go to the function of :mod:`sharewalk.viz` that draws it
         (:data:`PLOT_KINDS`), e.g. ``walkers=5`` or ``walker=2``.
 
         Needs matplotlib, imported here and not before: the simulation core never loads
