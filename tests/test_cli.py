@@ -128,11 +128,15 @@ def test_console_script_help_and_exit_codes(tmp_path):
 def test_params_lists_every_group_with_defaults(capsys):
     assert main(["params", "--json"]) == 0
     groups = json.loads(capsys.readouterr().out)
-    keys = {(g["section"], r["key"]): r for g in groups for r in g["keys"]}
+    keys = {(g["section"], r["key"]): r for g in reversed(groups) for r in g["keys"]}  # the first group wins
     assert keys[("sim", "dt_s")]["default"] == 0.007
     assert keys[("controller", "kappa")]["default"] == 4.0
     assert keys[("vehicle", "max_steering_deg")]["default"] == pytest.approx(60.0)
     assert keys[("user.speed", "frequency_hz")]["default"] == 0.3
+    group = {(g["section"], g["selector"], r["key"]): r for g in groups for r in g["keys"]}
+    assert group[("controller", 'strategy = "social_force"', "theta2_deg")]["default"] == pytest.approx(10.0)
+    assert group[("group.cohesion", "", "d2_m")]["default"] == 4.0
+    assert group[("forces", "", "r_obs_m")]["default"] == 0.2
     assert main(["params"]) == 0
     assert "[controller]" in capsys.readouterr().out
 

@@ -130,3 +130,29 @@ def test_every_controller_class_takes_path_params_geometry():
 
     with pytest.raises(TypeError, match="geometry must be a WalkerGeometry.*front_distance=0.6"):
         VariableStiffness(PATH, None, 0.6)  # the old positional front distance is told what to do
+
+
+def test_every_registered_group_strategy_keeps_the_contract():
+    from sharewalk.testing import check_registered_group_strategies
+
+    seen = []
+    check_registered_group_strategies(seen.append)
+    assert seen == ["social_force (open space): ok", "social_force (department): ok"]
+
+
+def test_the_group_checker_catches_a_batch_that_mixes_its_groups():
+    """A controller whose groups feel each other breaks "G groups = G single groups"."""
+    import pytest
+
+    from sharewalk.group.controller import SocialForceController
+    from sharewalk.testing import ContractError, check_group_controller
+
+    class Mixed(SocialForceController):
+        def step(self, state, observation, dt):
+            state, cmd = super().step(state, observation, dt)
+            omega = cmd.omega + np.mean(observation.x)  # every walker sees the whole batch
+            return state, type(cmd)(authority=cmd.authority, omega=omega, actuators=cmd.actuators,
+                                    signals=cmd.signals)
+
+    with pytest.raises(ContractError, match="a batch of G groups must equal G single groups"):
+        check_group_controller(Mixed([[5.0, 5.0]], 2))

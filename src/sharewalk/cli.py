@@ -310,10 +310,12 @@ def cmd_params(args: argparse.Namespace) -> int:
     (``null`` bounds: unbounded; ``null`` range: not a number), see
     :func:`sharewalk.sim.scenario.describe_keys`.
     """
+    from .group.scenario import group_parameter_groups
     from .io.outputs import json_ready
     from .sim.scenario import describe_keys, parameter_groups
 
-    groups = [(section, selector, describe_keys(cls)) for section, selector, cls in parameter_groups()]
+    groups = [(section, selector, describe_keys(cls))
+              for section, selector, cls in parameter_groups() + group_parameter_groups()]
     if args.json:
         sys.stdout.write(json.dumps(json_ready([{"section": s, "selector": sel, "keys": rows}
                                                 for s, sel, rows in groups])) + "\n")

@@ -10,7 +10,8 @@ nowhere found by ``getattr`` or by the name of a vehicle:
   measured (:meth:`WalkerPlant.observe` builds the observation its sensors give);
 * a :class:`User` (a simulated person) decides what they do from the truth and the cues
   they feel;
-* an :class:`Estimator` (localization) gives the pose the controller sees.
+* an :class:`Estimator` (localization) gives the pose the controller sees;
+* a :class:`GroupController` guides groups of walkers together (chapter 9).
 
 Parts may inherit the small base classes that hold the defaults (:class:`ControllerBase`)
 or declare every attribute themselves; :mod:`sharewalk.testing` checks any of them, the
@@ -129,6 +130,22 @@ class Controller(Protocol):
     def init(self, batch: int, observation: Observation | None = None) -> Any: ...
 
     def step(self, state: Any, observation: Observation, dt: float) -> tuple[Any, Command]: ...
+
+
+@runtime_checkable
+class GroupController(Controller, Protocol):
+    """A controller of groups of walkers (thesis chapter 9, :mod:`sharewalk.group`): the
+    batch axis holds groups of ``group_size`` walkers in consecutive blocks (groups
+    stacked for Monte Carlo do not feel each other), and ``arrived(state)`` says which
+    walkers have reached the goal ((B,) bool): the loop stops them there. ``waypoints``
+    ((K, 2) [m]) is the group's route, ``geometry`` the walkers' dimensions (a
+    :class:`~sharewalk.models.geometry.WalkerGeometry`: its footprint decides contacts)."""
+
+    group_size: int
+    waypoints: FloatArray
+    geometry: Any
+
+    def arrived(self, state: Any) -> NDArray[np.bool_]: ...
 
 
 class ControllerBase:

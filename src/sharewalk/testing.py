@@ -13,6 +13,10 @@ reading) releases the walker. :func:`check_walker` checks a plant: shapes, finit
 motion, determinism from the same seed, and that a released walker moves as its user.
 :func:`check_registered_strategies` runs :func:`check_controller` over every strategy
 of the registry (:data:`sharewalk.control.registry.STRATEGIES`).
+:func:`check_group_controller` checks a controller of a group of walkers (chapter 9): the
+same rules, with groups stacked on the batch axis (a batch of G groups equals G runs of
+one group) and its ``arrived(state)``; :func:`check_registered_group_strategies` runs it
+over :data:`sharewalk.group.scenario.GROUP_STRATEGIES`.
 """
 
 from __future__ import annotations
@@ -25,7 +29,8 @@ import numpy as np
 
 from .contract import Command, Observation
 
-__all__ = ["ContractError", "check_controller", "check_registered_strategies", "check_walker", "random_observation"]
+__all__ = ["ContractError", "check_controller", "check_group_controller", "check_registered_group_strategies",
+           "check_registered_strategies", "check_walker", "random_observation"]
 
 
 class ContractError(AssertionError):
@@ -76,7 +81,7 @@ def _check_attributes(controller: Any, name: str) -> None:
             _fail(name, f"missing method {method}()")
 
 
-def _check_command(cmd: Any, batch: int, controller: Any, name: str, step: int) -> None:
+def _check_command(cmd: Any, batch: int, controller: Any, name: str, step: int, finite_signals: bool = True) -> None:
     where = f"{name}, step {step}"
     if not isinstance(cmd, Command):
         _fail(where, f"step() must return (state, Command), got a {type(cmd).__name__}")
@@ -101,7 +106,7 @@ def _check_command(cmd: Any, batch: int, controller: Any, name: str, step: int) 
             value = np.asarray(value)
             if value.shape != (batch,):
                 _fail(where, f"{kind} {key!r} has shape {value.shape}, expected ({batch},)")
-            if not np.all(np.isfinite(value)):
+            if (kind == "actuator" or finite_signals) and not np.all(np.isfinite(value)):
                 _fail(where, f"{kind} {key!r} is not finite: {value}")
 
 
@@ -217,3 +222,87 @@ def check_registered_strategies(report: Callable[[str], None] | None = None) -> 
             check_controller(spec.build(path, None, walker.geometry, variant), name=f"strategy {spec.name!r} {variant}")
             if report is not None:
                 report(f"{spec.name} {variant}: ok")
+
+
+def check_group_controller(controller: Any, *, groups: int = 3, steps: int = 20, dt: float = 0.007,
+                           observation: Observation | None = None, name: str | None = None) -> None:
+    """Check a group strategy (a controller of ``controller.group_size`` walkers per
+    group, groups stacked on the batch axis) against the
+    :class:`~sharewalk.contract.Controller` contract; raise :class:`ContractError` naming
+    the first broken rule: the declared attributes; commands of the batch's shape with
+    finite actuators, authority in [0, 1] and only declared devices (signals may be
+    infinite: a distance to nothing); ``arrived(state)`` a (B,) bool array; parameters
+    left unchanged; determinism; a batch of G groups equal to G single groups; an invalid
+    observation releasing that walker."""
+    name = name or type(controller).__name__
+    _check_attributes(controller, name)
+    n = int(controller.group_size)
+    obs = observation if observation is not None else random_observation(groups * n, scale=3.0, steering=False)
+    batch = len(obs.x)
+    if batch % n:
+        _fail(name, f"the observation holds {batch} walkers, not a whole number of groups of {n}")
+    params_before = copy.deepcopy(getattr(controller, "params", None))
+    try:
+        state, cmds1 = _run(controller, obs, steps, dt)
+        arrived = controller.arrived(state)
+    except ContractError:
+        raise
+    except Exception as exc:
+        raise ContractError(f"{name}: init()/step()/arrived() raised {type(exc).__name__}: {exc}") from exc
+    if not (isinstance(arrived, np.ndarray) and arrived.dtype == bool and arrived.shape == (batch,)):
+        _fail(name, f"arrived(state) must be a ({batch},) bool array")
+    for k, cmd in enumerate(cmds1):
+        _check_command(cmd, batch, controller, name, k, finite_signals=False)
+    if getattr(controller, "params", None) != params_before:
+        _fail(name, "step() changed the controller's parameters (they must be frozen)")
+    _, cmds2 = _run(controller, obs, steps, dt)
+    for k, (a, b) in enumerate(zip(cmds1, cmds2, strict=True)):
+        if not (np.array_equal(a.omega, b.omega) and np.array_equal(a.authority, b.authority)):
+            _fail(name, f"two runs from the same observations differ at step {k}: not deterministic")
+    for g in range(batch // n):
+        part = slice(g * n, g * n + n)
+        one_obs = obs._replace(**{k: v[part] for k, v in obs._asdict().items() if isinstance(v, np.ndarray)})
+        _, one = _run(controller, one_obs, steps, dt)
+        for k, (b, s) in enumerate(zip(cmds1, one, strict=True)):
+            same = np.allclose(b.omega[part], s.omega, rtol=0, atol=1e-12) and np.array_equal(b.authority[part],
+                                                                                                s.authority)
+            for key in b.actuators:
+                same = same and np.allclose(b.actuators[key][part], s.actuators[key], rtol=0, atol=1e-12)
+            if not same:
+                _fail(name, f"group {g} of a batch differs from the same group alone at step {k}: "
+                            "a batch of G groups must equal G single groups")
+    bad = obs._replace(x=np.where(np.arange(batch) % 2 == 0, np.nan, obs.x))
+    invalid = np.arange(batch) % 2 == 0
+    state = controller.init(batch, obs)
+    try:
+        state, cmd = controller.step(state, bad, dt)
+    except Exception as exc:
+        raise ContractError(f"{name}: step() raised {type(exc).__name__} on a NaN observation: {exc}") from exc
+    _check_command(cmd, batch, controller, name, 0, finite_signals=False)
+    if np.any(cmd.authority[invalid] != 0.0):
+        _fail(name, "an invalid observation (NaN) must release the walker (authority 0)")
+    for key in controller.actuators:
+        if np.any(np.asarray(cmd.actuators[key])[invalid] != 0.0):
+            _fail(name, f"an invalid observation must release the walker: actuator {key!r} is not 0")
+
+
+def check_registered_group_strategies(report: Callable[[str], None] | None = None) -> None:
+    """:func:`check_group_controller` on every group strategy
+    (:data:`sharewalk.group.scenario.GROUP_STRATEGIES`) with its default parameters, in
+    open space and among the obstacles of the bundled ``department`` map."""
+    from .group.controller import SocialForceController
+    from .group.field import ObstacleField
+    from .group.scenario import GROUP_STRATEGIES
+    from .planning import load_bundled_map
+
+    field = ObstacleField.from_map(load_bundled_map("department"))
+    rng = np.random.default_rng(5)
+    n = 3
+    inside = Observation(0.0, rng.uniform(1.0, 29.0, 3 * n), rng.uniform(6.6, 8.0, 3 * n),
+                         rng.uniform(-np.pi, np.pi, 3 * n), rng.uniform(0.0, 1.2, 3 * n), np.zeros(3 * n))
+    for strategy, params in GROUP_STRATEGIES.items():
+        for where, f, obs in (("open space", None, None), ("department", field, inside)):
+            controller = SocialForceController([[2.0, 1.0], [12.0, 7.3]], n, params=params(), field=f)
+            check_group_controller(controller, observation=obs, name=f"group strategy {strategy!r} ({where})")
+            if report is not None:
+                report(f"{strategy} ({where}): ok")

@@ -96,7 +96,7 @@ def test_modes_and_commands_of_the_four_states():
         obs = Observation(t=0.0, x=np.zeros(1), y=np.zeros(1), theta=np.array([theta]), v=np.array([v]),
                           omega=np.zeros(1))
         s = c.init(1, obs)
-        s = type(s)(**{**s.__dict__, "q": np.array([q])})
+        s = s._replace(q=np.array([float(q)]))
         return c.step(s, obs, 0.007)[1]
 
     user = run(0.0)

@@ -35,9 +35,8 @@ passive command) and takes no part in the others' forces.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
-from dataclasses import dataclass, replace
-from typing import Any
+from collections.abc import Iterator, Mapping
+from typing import Any, NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -59,18 +58,18 @@ MODE_ROBOT_MINIMUM, MODE_BRAKING, MODE_ROBOT, MODE_USER = 1, 2, 3, 4
 MODE_ROLES = {MODE_ROBOT_MINIMUM: "robot", MODE_BRAKING: "braking", MODE_ROBOT: "robot", MODE_USER: "user"}
 
 
-@dataclass(frozen=True)
-class GroupControlState:
-    """The automaton's and the navigation's state, (B,) arrays."""
+class GroupControlState(NamedTuple):
+    """The automaton's and the navigation's state, (B,) float arrays (the compiled step's
+    rows: flags are 0 or 1)."""
 
-    q: BoolArray               # misaligned: the robot steers (hysteresis of §9.6.4)
-    waypoint: NDArray[np.int64]  # index of the current waypoint
-    cx: FloatArray             # centroid estimate [m]
+    q: FloatArray         # misaligned: the robot steers (hysteresis of §9.6.4)
+    waypoint: FloatArray  # index of the current waypoint
+    cx: FloatArray        # centroid estimate [m]
     cy: FloatArray
-    px: FloatArray             # force point at the last step (for the dynamic consensus)
+    px: FloatArray        # force point at the last step (for the dynamic consensus)
     py: FloatArray
-    present: BoolArray         # took part at the last step
-    arrived: BoolArray
+    present: FloatArray   # took part at the last step
+    arrived: FloatArray
 
 
 class SocialForceController:
@@ -134,7 +133,7 @@ class SocialForceController:
 
     def arrived(self, state: GroupControlState) -> BoolArray:
         """Walkers within ``goal_radius`` of the last waypoint."""
-        return state.arrived
+        return state.arrived > 0.5
 
     def init(self, batch: int, observation: Observation | None = None) -> GroupControlState:
         self._check_batch(batch)
@@ -146,54 +145,45 @@ class SocialForceController:
             px, py = self.force_point(np.where(ok, observation.x, 0.0), np.where(ok, observation.y, 0.0),
                                       np.where(ok, observation.theta, 0.0))
         cx, cy = consensus.exact_centroid(px, py, ok, self.group_size)
-        return GroupControlState(q=np.zeros(batch, dtype=bool), waypoint=np.zeros(batch, dtype=np.int64),
-                                 cx=np.where(ok, cx, px), cy=np.where(ok, cy, py), px=px, py=py, present=ok,
-                                 arrived=np.zeros(batch, dtype=bool))
+        return GroupControlState(q=z.copy(), waypoint=z.copy(), cx=np.where(ok, cx, px), cy=np.where(ok, cy, py),
+                                 px=px, py=py, present=ok.astype(float), arrived=z.copy())
 
     # ------------------------------------------------------------ the step
     def step(self, state: GroupControlState, observation: Observation, dt: float
              ) -> tuple[GroupControlState, Command]:
-        ok = _finite(observation)
-        x, y, theta, v = (np.ascontiguousarray(a, dtype=float) for a in observation[1:5])
+        x, y, theta, v = _floats(observation.x), _floats(observation.y), _floats(observation.theta), \
+            _floats(observation.v)
         if self.options.communication_range is None:  # the exact centroid, in the compiled step
-            cx = cy = state.cx
-            exact = True
+            cx, cy, exact = state.cx, state.cy, True
         else:  # the Metropolis consensus over the communication graph
+            ok = _finite(observation)
             px, py = self.force_point(np.where(ok, x, 0.0), np.where(ok, y, 0.0), np.where(ok, theta, 0.0))
-            waypoint, arrived = self._navigate(state, px, py, ok)
+            _, arrived = self._navigate(state, px, py, ok)
             cx, cy = self._centroid(state, px, py, ok & ~arrived)
             exact = False
-        out = social_force_step(x, y, theta, v, state.q.astype(float), state.waypoint.astype(float),
-                                state.arrived.astype(float), cx, cy, self.waypoints, *self._field_arrays,
-                                self.group_size, exact, self.prm)
-        rows = dict(zip(ROWS, out, strict=True))
-        q, present, arrived = rows["q"] > 0.5, rows["present"] > 0.5, rows["arrived"] > 0.5
-        signals = {"mode": rows["mode"], "q": rows["q"], "lm": rows["lm"], "e_theta": rows["e_theta"],
-                   "waypoint": rows["waypoint"], "centroid_x": rows["cx"], "centroid_y": rows["cy"],
-                   "arrived": rows["arrived"]}
-        signals.update({name: rows[name] for name in _FORCE_SIGNALS})
-        cmd = Command(authority=rows["authority"], omega=rows["omega"],
-                      actuators={"brake": rows["brake"], "brake_accel": rows["a_robot"], "steer": rows["q"],
-                                 "heading_ref": rows["heading_ref"]},
-                      signals=signals)
-        new = replace(state, q=q, waypoint=rows["waypoint"].astype(np.int64), cx=rows["cx"], cy=rows["cy"],
-                      px=rows["force_x"], py=rows["force_y"], present=present, arrived=arrived)
-        return new, cmd
+        out = social_force_step(x, y, theta, v, state.q, state.waypoint, state.arrived, cx, cy, self.waypoints,
+                                *self._field_arrays, self.group_size, exact, self.prm)
+        q, _, _, waypoint, arrived, present, cx, cy, omega, brake, a_robot, authority, heading_ref = out[:13]
+        cmd = Command(authority=authority, omega=omega,
+                      actuators={"brake": brake, "brake_accel": a_robot, "steer": q, "heading_ref": heading_ref},
+                      signals=StepSignals(out))
+        return GroupControlState(q, waypoint, cx, cy, out[30], out[31], present, arrived), cmd
 
     def _navigate(self, state: GroupControlState, px: FloatArray, py: FloatArray, ok: BoolArray
                   ) -> tuple[NDArray[np.int64], BoolArray]:
         """The next waypoint once within ``waypoint_radius`` of the current one (§9.5.1);
         arrival within ``goal_radius`` of the last."""
         last = len(self.waypoints) - 1
-        k = state.waypoint.copy()
+        k = state.waypoint.astype(np.int64)
+        done = state.arrived > 0.5
         for _ in range(last):
             d = np.hypot(self.waypoints[k, 0] - px, self.waypoints[k, 1] - py)
-            move = ok & ~state.arrived & (k < last) & (d < self.options.waypoint_radius)
+            move = ok & ~done & (k < last) & (d < self.options.waypoint_radius)
             if not move.any():
                 break
             k = k + move
         d_goal = np.hypot(self.waypoints[last, 0] - px, self.waypoints[last, 1] - py)
-        arrived = state.arrived | (ok & (k == last) & (d_goal < self.options.goal_radius))
+        arrived = done | (ok & (k == last) & (d_goal < self.options.goal_radius))
         return k, arrived
 
     def _centroid(self, state: GroupControlState, px: FloatArray, py: FloatArray, present: BoolArray
@@ -208,7 +198,7 @@ class SocialForceController:
         ex, ey = consensus.exact_centroid(px, py, present, n)
         if rng is None or full.all():
             return np.where(present, ex, px), np.where(present, ey, py)
-        same = np.all((present == state.present).reshape(-1, n), axis=1).repeat(n)
+        same = np.all((present == (state.present > 0.5)).reshape(-1, n), axis=1).repeat(n)
         cx = np.where(same & present, state.cx + px - state.px, px)
         cy = np.where(same & present, state.cy + py - state.py, py)
         w = consensus.metropolis_weights(adj)
@@ -220,10 +210,40 @@ class SocialForceController:
         return np.where(present, cx, px), np.where(present, cy, py)
 
 
-#: Step rows logged as signals under their own names: the forces and where they act.
-_FORCE_SIGNALS = ("F_tot_x", "F_tot_y", "F_per_x", "F_per_y", "F_a_x", "F_a_y", "F_obs_x", "F_obs_y", "F_vortex_x",
-                  "F_vortex_y", "F_h_x", "F_h_y", "F_c_x", "F_c_y", "obstacle_distance", "nearest_walker",
-                  "force_x", "force_y")
+class StepSignals(Mapping[str, FloatArray]):
+    """The command's ``signals``: rows of the compiled step's output by name, read when
+    asked (the step builds no dict): ``mode`` (1-4, Fig 9.8; 0 for a walker not
+    present), ``q``, ``lm``, ``e_theta`` (the heading minus ``h_U``'s angle [rad]),
+    ``waypoint``, ``centroid_x``, ``centroid_y``, ``arrived``, every force component
+    (``F_a_x`` ... ``F_tot_y``, ``F_per_x``, ``F_per_y``), ``obstacle_distance`` and
+    ``nearest_walker`` [m], and ``force_x``, ``force_y``: where the forces act."""
+
+    __slots__ = ("_out",)
+    INDEX: dict[str, int] = {"mode": 2, "q": 0, "lm": 1, "e_theta": 13, "waypoint": 3, "centroid_x": 6,
+                             "centroid_y": 7, "arrived": 4, **{name: 14 + i for i, name in enumerate(ROWS[14:])}}
+
+    def __init__(self, out: FloatArray) -> None:
+        self._out = out
+
+    def __getitem__(self, name: str) -> FloatArray:
+        return self._out[self.INDEX[name]]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.INDEX)
+
+    def __len__(self) -> int:
+        return len(self.INDEX)
+
+
+assert ROWS[:14] == ("q", "lm", "mode", "waypoint", "arrived", "present", "cx", "cy", "omega", "brake", "a_robot",
+                     "authority", "heading_ref", "e_theta")
+
+
+def _floats(a: Any) -> FloatArray:
+    """A contiguous float64 array (itself when it is one already)."""
+    if type(a) is np.ndarray and a.dtype == np.float64 and a.flags.c_contiguous:
+        return a
+    return np.ascontiguousarray(a, dtype=float)
 
 
 def _finite(obs: Observation) -> BoolArray:

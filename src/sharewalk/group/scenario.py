@@ -103,6 +103,18 @@ class GroupScenario:
         return dataclasses.replace(self, **changes)
 
 
+def group_parameter_groups() -> list[tuple[str, str, type]]:
+    """``(section, selector, parameter class)`` for every group of keys of a group
+    scenario (for ``sharewalk params``; the route keys ``[group] waypoints`` / ``plan_to``
+    and ``[[walkers]] pose``, ``user``, ``speed_mps`` are documented in the README)."""
+    groups: list[tuple[str, str, type]] = [("sim", "group scenario", RunOptions),
+                                           ("sim", "group scenario", GroupSimSettings),
+                                           ("group", "", GroupOptions), ("group.cohesion", "", CohesionParams),
+                                           ("user", "group scenario", GroupUserParams), ("forces", "", ForceParams)]
+    groups += [("controller", f'strategy = "{name}"', cls) for name, cls in GROUP_STRATEGIES.items()]
+    return groups
+
+
 def is_group_scenario(data: Any) -> bool:
     """Whether the parsed TOML is a group scenario: it has ``[[walkers]]`` or ``[group]``."""
     return isinstance(data, dict) and ("walkers" in data or "group" in data)

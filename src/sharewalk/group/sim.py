@@ -2,7 +2,8 @@
 automaton, stepped together; groups stacked on the batch axis for Monte Carlo.
 
 Each step: the controller sees every walker's pose and speed, computes the forces and
-its command (:class:`~sharewalk.group.controller.SocialForceController`); each user reads
+its command (a :class:`~sharewalk.contract.GroupController` such as
+:class:`~sharewalk.group.controller.SocialForceController`); each user reads
 the tablet's arrow (the cue ``heading_ref``) and pushes and steers
 (:class:`~sharewalk.group.users.GroupUsers`); the plant applies the working mode
 (:class:`~sharewalk.models.acceleration.AccelerationWalker`). A walker stops when it
@@ -31,7 +32,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .. import kernels
 from .._params import ParameterError, param, validate
-from ..contract import Observation
+from ..contract import GroupController, Observation
 from ..geometry.angles import wrap_angle
 from ..geometry.path import Path
 from ..kernels import kernel
@@ -39,7 +40,7 @@ from ..metrics.core import compute_metrics
 from ..models.acceleration import AccelerationWalker, AccelState
 from ..sim.result import Result
 from . import consensus
-from .controller import MODE_BRAKING, MODE_ROBOT, MODE_ROBOT_MINIMUM, MODE_USER, SocialForceController
+from .controller import MODE_BRAKING, MODE_ROBOT, MODE_ROBOT_MINIMUM, MODE_USER
 from .users import GroupUsers
 
 FloatArray = NDArray[np.float64]
@@ -82,7 +83,9 @@ class GroupSimSettings:
 
 
 #: Rows of the per-step group statistics (:func:`step_statistics`), counted at every step.
-STAT_ROWS = ("min_clearance", "min_walker", "collided", "steps", "user", "robot", "braking", "max_spread")
+#: ``stop``: the walkers that stop at this step (they arrived, or collided with
+#: ``stop_on_collision``).
+STAT_ROWS = ("min_clearance", "min_walker", "collided", "steps", "user", "robot", "braking", "max_spread", "stop")
 
 
 def initial_statistics(batch: int) -> FloatArray:
@@ -92,13 +95,15 @@ def initial_statistics(batch: int) -> FloatArray:
 
 
 def step_statistics_reference(acc: FloatArray, active: FloatArray, obstacle_distance: FloatArray,
-                              nearest: FloatArray, mode: FloatArray, fx: FloatArray, fy: FloatArray, radius: float,
-                              group_size: int) -> FloatArray:
+                              nearest: FloatArray, mode: FloatArray, fx: FloatArray, fy: FloatArray,
+                              arrived: FloatArray, radius: float, group_size: int, stop_on_collision: bool
+                              ) -> FloatArray:
     """The statistics ``acc`` (rows :data:`STAT_ROWS`) updated with one step of the
     ``active`` walkers: the footprint's clearance from the obstacles and the distance
     between footprint centres (a contact: clearance < 0 or two discs overlapping), the
     steps in each role (:data:`~sharewalk.group.controller.MODE_ROLES`), the largest
-    distance of a walker from its group's centroid (of the active walkers)."""
+    distance of a walker from its group's centroid (of the active walkers); ``stop``: the
+    active walkers that arrived, or collided with ``stop_on_collision``."""
     on = active > 0.5
     out = acc.copy()
     clearance = np.where(on, obstacle_distance - radius, np.inf)
@@ -113,6 +118,7 @@ def step_statistics_reference(acc: FloatArray, active: FloatArray, obstacle_dist
     cx, cy = consensus.exact_centroid(fx, fy, on, group_size)
     spread = np.where(on, np.hypot(fx - cx, fy - cy), 0.0)
     out[7] = np.maximum(acc[7], spread)
+    out[8] = on & ((arrived > 0.5) | ((out[2] > 0.5) & stop_on_collision))
     return out
 
 
@@ -126,12 +132,14 @@ def _statistics_example() -> tuple[object, ...]:
     mode = np.array([4.0, 3.0, 0.0, 2.0, 1.0, 4.0])
     fx = np.array([0.0, 1.0, 5.0, 2.0, 0.0, -1.0])
     fy = np.array([0.0, 0.0, 5.0, 1.0, 3.0, 0.0])
-    return (acc, active, dist, near, mode, fx, fy, 0.4, 3)
+    arrived = np.array([0.0, 1.0, 0.0, 0.0, 0.0, 1.0])
+    return (acc, active, dist, near, mode, fx, fy, arrived, 0.4, 3, True)
 
 
 @kernel("group.step_statistics", step_statistics_reference, example=_statistics_example)
 def step_statistics(acc: FloatArray, active: FloatArray, obstacle_distance: FloatArray, nearest: FloatArray,
-                    mode: FloatArray, fx: FloatArray, fy: FloatArray, radius: float, group_size: int) -> FloatArray:
+                    mode: FloatArray, fx: FloatArray, fy: FloatArray, arrived: FloatArray, radius: float,
+                    group_size: int, stop_on_collision: bool) -> FloatArray:
     b = len(active)
     out = acc.copy()
     n = group_size
@@ -145,6 +153,7 @@ def step_statistics(acc: FloatArray, active: FloatArray, obstacle_distance: Floa
                 sy += fy[i]
                 cnt += 1
         for i in range(g * n, g * n + n):
+            out[8, i] = 0.0
             if not active[i] > 0.5:
                 continue
             clearance = obstacle_distance[i] - radius
@@ -165,10 +174,12 @@ def step_statistics(acc: FloatArray, active: FloatArray, obstacle_distance: Floa
             spread = math.hypot(fx[i] - sx / cnt, fy[i] - sy / cnt)
             if spread > out[7, i]:
                 out[7, i] = spread
+            if arrived[i] > 0.5 or (stop_on_collision and out[2, i] > 0.5):
+                out[8, i] = 1.0
     return out
 
 
-def simulate_group(controller: SocialForceController, users: GroupUsers, pose: ArrayLike,
+def simulate_group(controller: GroupController, users: GroupUsers, pose: ArrayLike,
                    settings: GroupSimSettings | None = None, *, walker: AccelerationWalker | None = None,
                    speed: ArrayLike = 0.0, route: Path | None = None, world: Any = None,
                    progress: Callable[[float], None] | None = None, info: dict[str, Any] | None = None) -> Result:
@@ -194,6 +205,7 @@ def simulate_group(controller: SocialForceController, users: GroupUsers, pose: A
     radius = controller.geometry.footprint_radius
     state = walker.init(p0, speed)
     active = np.ones(b, dtype=bool)
+    active_f = np.ones(b)
     omega = np.zeros(b)
     obs = walker.observe(state, 0.0, omega)
     cstate = controller.init(b, obs)
@@ -203,41 +215,48 @@ def simulate_group(controller: SocialForceController, users: GroupUsers, pose: A
     log = _Log(steps // every + 1, b)
     proj = route.project(state.x, state.y)
     t = 0.0
+    everyone = True  # every walker active: the observation is the state itself
+    stop_on_collision = settings.stop_on_collision
+    cues = controller.cues
     for k in range(steps):
         t = k * dt
-        nan = np.where(active, 0.0, np.nan)
-        obs = Observation(t=t, x=state.x + nan, y=state.y + nan, theta=state.theta + nan, v=state.v, omega=omega)
+        if everyone:
+            obs = Observation(t, state.x, state.y, state.theta, state.v, omega)
+        else:
+            nan = np.where(active, 0.0, np.nan)
+            obs = Observation(t, state.x + nan, state.y + nan, state.theta + nan, state.v, omega)
         cstate, cmd = controller.step(cstate, obs, dt)
         sig = cmd.signals
-        acc = step_statistics(acc, active.astype(float), sig["obstacle_distance"], sig["nearest_walker"],
-                              sig["mode"], sig["force_x"], sig["force_y"], radius, n)
-        if settings.stop_on_collision:
-            active &= acc[2] < 0.5
-        arrived = controller.arrived(cstate) & active
-        if arrived.any():
-            arrival[arrived & np.isnan(arrival)] = t
-            active &= ~arrived
-        intent = users.step(obs, {name: cmd.actuators[name] for name in controller.cues})
+        acc = step_statistics(acc, active_f, sig["obstacle_distance"], sig["nearest_walker"], sig["mode"],
+                              sig["force_x"], sig["force_y"], sig["arrived"], radius, n, stop_on_collision)
+        if acc[8].any():
+            stopped = acc[8] > 0.5
+            arrival[stopped & controller.arrived(cstate)] = t
+            active &= ~stopped
+            active_f = active.astype(float)
+            everyone = bool(active.all())
+        actuators = cmd.actuators
+        intent = users.step(obs, {name: actuators[name] for name in cues})
         new, motion = walker.step(state, intent, cmd, dt)
         if k % every == 0:
             # tracked locally between logged rows a step apart, searched globally otherwise
             proj = (route.track(state.x, state.y, proj) if every == 1 and k % 25
                     else route.project(state.x, state.y))
             log.write(t, state, omega, active, cmd, motion, proj)
-        if active.all():
+        if everyone:
             state, omega = new, motion.omega
         else:
             state = AccelState(np.where(active, new.x, state.x), np.where(active, new.y, state.y),
                                np.where(active, new.theta, state.theta), np.where(active, new.v, 0.0))
             omega = np.where(active, motion.omega, 0.0)
+            if not active.any():
+                break
         if progress is not None and k % 2000 == 0:
             progress(k / steps)
-        if not active.any():
-            break
     columns = log.columns()
     completed = ~np.isnan(arrival)
     stats = dict(zip(STAT_ROWS, acc, strict=True))
-    obstacles = world is not None or controller.field is not None
+    obstacles = world is not None or bool(np.isfinite(acc[0]).any())  # a clearance was measured
     metrics, per = compute_metrics(columns, path_length=route.length, dt=every * dt, completed=completed,
                                    collided=stats["collided"] > 0.5,
                                    min_clearance=stats["min_clearance"] if obstacles else None,
@@ -347,7 +366,7 @@ class _Log:
                             ("omega", omega), ("active", active.astype(float)), ("authority", cmd.authority),
                             ("s", proj.s), ("l_y", proj.l_y), ("distance", proj.distance),
                             ("e_theta", cmd.signals["e_theta"]), ("a", motion.a),
-                            ("brake", motion.braking.astype(float)), ("steer", motion.steering.astype(float)),
+                            ("brake", motion.braking), ("steer", motion.steering),
                             ("mode", cmd.signals["mode"])):
             self._put(name, value)
         for name, value in cmd.signals.items():

@@ -54,13 +54,13 @@ class AccelIntent(NamedTuple):
 class AccelMotion(NamedTuple):
     """What the walker did during a step: the applied acceleration ``a`` [m/s^2], the
     applied ``omega`` [rad/s], the speed ``v`` at the end of the step [m/s], and whether
-    the brakes and the steering were engaged."""
+    the brakes and the steering were engaged (1.0) or not (0.0)."""
 
     a: FloatArray
     omega: FloatArray
     v: FloatArray
-    braking: NDArray[np.bool_]
-    steering: NDArray[np.bool_]
+    braking: FloatArray
+    steering: FloatArray
 
 
 def acceleration_step_reference(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatArray, a_user: FloatArray,
@@ -126,8 +126,14 @@ def acceleration_step(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatA
     return out
 
 
+#: Read-only zero commands by batch size (a device a command leaves out is released).
+_ZEROS: dict[int, FloatArray] = {}
+
+
 def _batch(a: object, b: int) -> FloatArray:
-    arr = np.asarray(a, dtype=float)
+    if type(a) is np.ndarray and a.dtype == np.float64 and a.shape == (b,) and a.flags.c_contiguous:
+        return a
+    arr = np.ascontiguousarray(a, dtype=float)
     return arr if arr.shape == (b,) else np.broadcast_to(arr, (b,)).copy()
 
 
@@ -157,12 +163,13 @@ class AccelerationWalker:
              ) -> tuple[AccelState, AccelMotion]:
         b = len(state.x)
         act = command.actuators
-        z = np.zeros(b)
+        z = _ZEROS.get(b)
+        if z is None:
+            z = _ZEROS.setdefault(b, np.zeros(b))
         out = acceleration_step(state.x, state.y, state.theta, state.v, _batch(intent.a, b), _batch(intent.omega, b),
                                 _batch(act.get("brake", z), b), _batch(act.get("brake_accel", z), b),
                                 _batch(act.get("steer", z), b), _batch(command.omega, b), float(dt))
-        return (AccelState(out[0], out[1], out[2], out[3]),
-                AccelMotion(out[4], out[5], out[3], out[6] > 0.5, out[7] > 0.5))
+        return AccelState(out[0], out[1], out[2], out[3]), AccelMotion(out[4], out[5], out[3], out[6], out[7])
 
     def observe(self, state: AccelState, t: float, omega: FloatArray | None = None) -> Observation:
         """The controller's view: the true pose and speed (and the last ``omega``)."""
