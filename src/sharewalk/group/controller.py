@@ -225,6 +225,12 @@ class StepSignals(Mapping[str, FloatArray]):
     def __init__(self, out: FloatArray) -> None:
         self._out = out
 
+    @property
+    def rows(self) -> FloatArray:
+        """The whole ``(R, B)`` block of the step (rows by :data:`INDEX` and
+        :data:`~sharewalk.group.step.ROWS`)."""
+        return self._out
+
     def __getitem__(self, name: str) -> FloatArray:
         return self._out[self.INDEX[name]]
 

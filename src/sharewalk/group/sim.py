@@ -40,7 +40,7 @@ from ..metrics.core import compute_metrics
 from ..models.acceleration import AccelerationWalker, AccelState
 from ..sim.result import Result
 from . import consensus
-from .controller import MODE_BRAKING, MODE_ROBOT, MODE_ROBOT_MINIMUM, MODE_USER
+from .controller import MODE_BRAKING, MODE_ROBOT, MODE_ROBOT_MINIMUM, MODE_USER, StepSignals
 from .users import GroupUsers
 
 FloatArray = NDArray[np.float64]
@@ -345,33 +345,50 @@ def group_metrics(stats: dict[str, FloatArray], arrival: FloatArray, group_size:
     }
 
 
+#: The loop's own columns of the log, in their order in :class:`_Log`'s block.
+LOG_COLUMNS = ("t", "x", "y", "theta", "v", "omega", "active", "authority", "s", "l_y", "distance", "e_theta", "a",
+               "brake", "steer", "mode")
+
+
 class _Log:
-    """The preallocated ``(T, B)`` columns of the logged rows."""
+    """The preallocated ``(T, B)`` columns of the logged rows: the loop's columns in one
+    ``(T, C, B)`` block, the controller's signals in another (a whole
+    :class:`~sharewalk.group.controller.StepSignals` block copied at once, other signal
+    mappings key by key); :meth:`columns` gives them as ``(T, B)`` views."""
 
     def __init__(self, rows: int, batch: int) -> None:
         self.rows, self.batch, self.n = rows, batch, 0
-        self.cols: dict[str, FloatArray] = {}
-
-    def _put(self, name: str, value: Any) -> None:
-        col = self.cols.get(name)
-        if col is None:
-            col = self.cols[name] = np.full((self.rows, self.batch), np.nan)
-        col[self.n] = value
+        self.base = np.full((rows, len(LOG_COLUMNS), batch), np.nan)
+        self.signals: FloatArray | None = None
+        self.signal_index: dict[str, int] = {}
 
     def write(self, t: float, state: AccelState, omega: FloatArray, active: NDArray[np.bool_], cmd: Any, motion: Any,
               proj: Any) -> None:
         if self.n >= self.rows:
             return
-        for name, value in (("t", t), ("x", state.x), ("y", state.y), ("theta", state.theta), ("v", state.v),
-                            ("omega", omega), ("active", active.astype(float)), ("authority", cmd.authority),
-                            ("s", proj.s), ("l_y", proj.l_y), ("distance", proj.distance),
-                            ("e_theta", cmd.signals["e_theta"]), ("a", motion.a),
-                            ("brake", motion.braking), ("steer", motion.steering),
-                            ("mode", cmd.signals["mode"])):
-            self._put(name, value)
-        for name, value in cmd.signals.items():
-            self._put("ctrl." + name, value)
+        sig = cmd.signals
+        row = self.base[self.n]
+        row[0] = t
+        row[1], row[2], row[3], row[4], row[5] = state.x, state.y, state.theta, state.v, omega
+        row[6], row[7] = active, cmd.authority
+        row[8], row[9], row[10] = proj.s, proj.l_y, proj.distance
+        row[11], row[12], row[13], row[14], row[15] = sig["e_theta"], motion.a, motion.braking, motion.steering, \
+            sig["mode"]
+        if self.signals is None:
+            names = list(sig)
+            block = sig.rows if isinstance(sig, StepSignals) else None
+            self.signal_index = dict(sig.INDEX) if block is not None else {k: i for i, k in enumerate(names)}
+            width = len(block) if block is not None else len(names)
+            self.signals = np.full((self.rows, width, self.batch), np.nan)
+        if isinstance(sig, StepSignals):
+            self.signals[self.n] = sig.rows
+        else:
+            for name, i in self.signal_index.items():
+                self.signals[self.n, i] = sig[name]
         self.n += 1
 
     def columns(self) -> dict[str, FloatArray]:
-        return {k: v[: self.n] for k, v in self.cols.items()}
+        out = {name: self.base[: self.n, i] for i, name in enumerate(LOG_COLUMNS)}
+        if self.signals is not None:
+            out.update({"ctrl." + name: self.signals[: self.n, i] for name, i in self.signal_index.items()})
+        return out
