@@ -212,6 +212,8 @@ def corridor_statistics(r: Result) -> dict[str, Any]:
     per_opposite = ((near & opposite).sum(axis=0) * dt).tolist()
     per_braking = ((near & braking_mode).sum(axis=0) * dt).tolist()
     per_still = ((near & still & (t[:, None] > 1.0)).sum(axis=0) * dt).tolist()
+    robot_mode = np.nan_to_num(log["mode"]).astype(int) == 3
+    per_robot = ((near & robot_mode).sum(axis=0) * dt).tolist()
     order = [int(i) + 1 for i in np.argsort([x if x is not None else np.inf for x in first])]
     # the last corridor stretch (after the third door): how far apart the walkers' lanes are
     third = crossings[DOORS[2][0]]
@@ -241,6 +243,7 @@ def corridor_statistics(r: Result) -> dict[str, Any]:
         "first_door_braking_mode_s": per_braking,
         "first_door_braking_mode_steps": [int(v) for v in (near & braking_mode).sum(axis=0)],
         "first_door_still_s": per_still,
+        "first_door_robot_mode_s": per_robot,
         "last_corridor_mean_y_m": lanes,
         "last_corridor_lane_spread_m": float(max(lanes) - min(lanes)) if len(lanes) > 1 else None,
     }
@@ -298,7 +301,8 @@ def _corridor_claims(stats: dict[str, dict[str, Any]], rows: dict[str, dict[str,
                          "time_with_h_per_dot_h_tot_below_0_s": waits,
                          "time_in_braking_mode_s": co["first_door_braking_mode_s"],
                          "braking_mode_logged_steps": co["first_door_braking_mode_steps"],
-                         "time_standing_still_s": co["first_door_still_s"]},
+                         "time_standing_still_s": co["first_door_still_s"],
+                         "time_in_robot_mode_s": co["first_door_robot_mode_s"]},
             "criterion": f"both followers spend >= 0.5 s with h_per . h_tot < 0 within {DOOR_NEAR:g} m of the "
                          "first door before crossing it",
             "reproduced": waited == len(followers) and len(followers) > 0,
@@ -307,9 +311,13 @@ def _corridor_claims(stats: dict[str, dict[str, Any]], rows: dict[str, dict[str,
                      "the first door; per walker, near the door: h_per . h_tot < 0 for "
                      + ", ".join(f"{w:.2f}" for w in waits) + " s, braking mode (h_per . h_tot < 0 or "
                      "|F_tot| < F_bar) for " + ", ".join(f"{w:.2f}" for w in co["first_door_braking_mode_s"])
+                     + " s, in robot mode (III) for " + ", ".join(f"{w:.2f}" for w in co["first_door_robot_mode_s"])
                      + " s, standing still for " + ", ".join(f"{w:.2f}" for w in co["first_door_still_s"])
-                     + " s: the followers queue behind the first walker mostly by slowing down in user mode, "
-                     "the repulsion of the walker ahead rarely reverses the total force")}
+                     + " s: the followers queue behind the first walker in robot mode (the repulsion of the walker "
+                     "ahead turns h_tot more than Theta_2 from their heading: the robot brakes and reorients), "
+                     "rarely by the local-minimum condition (the repulsion seldom reverses the total force with "
+                     "the default forces; with a longer-range repulsion, --set forces.r_h_m=0.5 --set "
+                     "forces.u0_h=14, one follower waits 2.7 s with h_per . h_tot < 0)")}
     if un is not None:
         all_there = rows["uncooperative"]["goal reached"] == 1.0
         claims["uncooperative_all_reach_the_end"] = {
