@@ -426,8 +426,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise CommandLineError("--batch: expected an integer >= 1")
     if args.seed is not None and args.seed < 0:
         raise CommandLineError("--seed: expected an integer >= 0")
-    from .group.scenario import is_group_scenario, read_scenario_file
-    from .sim.scenario import parse_scenario
+    from .group.scenario import is_group_scenario
+    from .sim.scenario import parse_scenario, read_scenario_file
 
     data = read_scenario_file(args.scenario)
     out = FsPath(args.out) if args.out else FsPath("out") / FsPath(args.scenario).stem

@@ -110,6 +110,20 @@ def _check_command(cmd: Any, batch: int, controller: Any, name: str, step: int, 
                 _fail(where, f"{kind} {key!r} is not finite: {value}")
 
 
+def _check_commands_and_determinism(controller: Any, obs: Observation, cmds: list[Command], params_before: Any,
+                                    name: str, steps: int, dt: float, finite_signals: bool) -> None:
+    """Every command of a run well formed, the parameters unchanged, and a second run from
+    the same observations identical."""
+    for k, cmd in enumerate(cmds):
+        _check_command(cmd, len(obs.x), controller, name, k, finite_signals=finite_signals)
+    if getattr(controller, "params", None) != params_before:
+        _fail(name, "step() changed the controller's parameters (they must be frozen)")
+    _, again = _run(controller, obs, steps, dt)
+    for k, (a, b) in enumerate(zip(cmds, again, strict=True)):
+        if not (np.array_equal(a.omega, b.omega) and np.array_equal(a.authority, b.authority)):
+            _fail(name, f"two runs from the same observations differ at step {k}: not deterministic")
+
+
 def check_controller(controller: Any, *, batch: int = 5, steps: int = 20, dt: float = 0.007,
                      observation: Observation | None = None, name: str | None = None) -> None:
     """Check a strategy object against the :class:`~sharewalk.contract.Controller`
@@ -129,14 +143,7 @@ def check_controller(controller: Any, *, batch: int = 5, steps: int = 20, dt: fl
         raise
     except Exception as exc:  # a crash on a valid observation breaks the contract too
         raise ContractError(f"{name}: init()/step() raised {type(exc).__name__}: {exc}") from exc
-    for k, cmd in enumerate(cmds1):
-        _check_command(cmd, batch, controller, name, k)
-    if getattr(controller, "params", None) != params_before:
-        _fail(name, "step() changed the controller's parameters (they must be frozen)")
-    _, cmds2 = _run(controller, obs, steps, dt)
-    for k, (a, b) in enumerate(zip(cmds1, cmds2, strict=True)):
-        if not (np.array_equal(a.omega, b.omega) and np.array_equal(a.authority, b.authority)):
-            _fail(name, f"two runs from the same observations differ at step {k}: not deterministic")
+    _check_commands_and_determinism(controller, obs, cmds1, params_before, name, steps, dt, finite_signals=True)
     for i in range(batch):
         _, one = _run(controller, _single(obs, i), steps, dt)
         for k, (b, s) in enumerate(zip(cmds1, one, strict=True)):
@@ -251,14 +258,7 @@ def check_group_controller(controller: Any, *, groups: int = 3, steps: int = 20,
         raise ContractError(f"{name}: init()/step()/arrived() raised {type(exc).__name__}: {exc}") from exc
     if not (isinstance(arrived, np.ndarray) and arrived.dtype == bool and arrived.shape == (batch,)):
         _fail(name, f"arrived(state) must be a ({batch},) bool array")
-    for k, cmd in enumerate(cmds1):
-        _check_command(cmd, batch, controller, name, k, finite_signals=False)
-    if getattr(controller, "params", None) != params_before:
-        _fail(name, "step() changed the controller's parameters (they must be frozen)")
-    _, cmds2 = _run(controller, obs, steps, dt)
-    for k, (a, b) in enumerate(zip(cmds1, cmds2, strict=True)):
-        if not (np.array_equal(a.omega, b.omega) and np.array_equal(a.authority, b.authority)):
-            _fail(name, f"two runs from the same observations differ at step {k}: not deterministic")
+    _check_commands_and_determinism(controller, obs, cmds1, params_before, name, steps, dt, finite_signals=False)
     for g in range(batch // n):
         part = slice(g * n, g * n + n)
         one_obs = obs._replace(**{k: v[part] for k, v in obs._asdict().items() if isinstance(v, np.ndarray)})

@@ -171,63 +171,71 @@ def _example() -> tuple[Any, ...]:
     return (*field._arrays, px, py, wx, wy, 2.0, 0.7, 1.5, True)
 
 
+@jitable
+def obstacle_force_at(edges: FloatArray, obj_start: IntArray, x0: float, y0: float, cell_m: float, nx: int, ny: int,
+                      cell_start: IntArray, cell_obj: IntArray, x: float, y: float, wx: float, wy: float, u0: float,
+                      r: float, range_m: float, vortex: bool) -> tuple[float, float, float, float, float]:
+    """``(fobs_x, fobs_y, fvor_x, fvor_y, dmin)`` at one point heading for the waypoint
+    ``(wx, wy)`` (the module's rules): the obstacles of the point's grid cell, then, if
+    none is within ``range_m``, every obstacle for the distance."""
+    fx = 0.0
+    fy = 0.0
+    vx = 0.0
+    vy = 0.0
+    if not (math.isfinite(x) and math.isfinite(y)):
+        return fx, fy, vx, vy, math.nan
+    dmin = math.inf
+    scale = u0 / r
+    ex = wx - x
+    ey = wy - y
+    gx = (x - x0) / cell_m
+    gy = (y - y0) / cell_m
+    if gx >= 0.0 and gx < nx and gy >= 0.0 and gy < ny:
+        c = int(gy) * nx + int(gx)
+        for q in range(cell_start[c], cell_start[c + 1]):
+            i = cell_obj[q]
+            d2, cx, cy, inside = closest_on_polygon(edges, obj_start[i], obj_start[i + 1], x, y)
+            d = math.sqrt(d2)
+            s = -d if inside else d
+            if s < dmin:
+                dmin = s
+            if d <= range_m and d > 0.0:
+                mag = scale * math.exp(-d / r) / d
+                ux = (x - cx) * mag
+                uy = (y - cy) * mag
+                if inside:
+                    ux = -ux
+                    uy = -uy
+                fx += ux
+                fy += uy
+                if vortex:
+                    if -uy * ex + ux * ey < 0.0:
+                        vx += uy
+                        vy += -ux
+                    else:
+                        vx += -uy
+                        vy += ux
+    if not dmin <= range_m:
+        # no listed obstacle within range: the nearest may be any one
+        dmin = math.inf
+        for i in range(len(obj_start) - 1):
+            d2, cx, cy, inside = closest_on_polygon(edges, obj_start[i], obj_start[i + 1], x, y)
+            d = math.sqrt(d2)
+            s = -d if inside else d
+            if s < dmin:
+                dmin = s
+    return fx, fy, vx, vy, dmin
+
+
 @kernel("group.obstacle_forces", obstacle_forces_reference, example=_example, parallel=True, batch_arg=9)
 def obstacle_forces(edges: FloatArray, obj_start: IntArray, x0: float, y0: float, cell_m: float, nx: int, ny: int,
                     cell_start: IntArray, cell_obj: IntArray, px: FloatArray, py: FloatArray, wx: FloatArray,
                     wy: FloatArray, u0: float, r: float, range_m: float, vortex: bool) -> FloatArray:
     n = len(px)
-    k_obst = len(obj_start) - 1
     out = np.empty((5, n))
-    scale = u0 / r
     for j in prange(n):
-        x = px[j]
-        y = py[j]
-        fx = 0.0
-        fy = 0.0
-        vx = 0.0
-        vy = 0.0
-        dmin = math.inf
-        if not (math.isfinite(x) and math.isfinite(y)):
-            dmin = math.nan
-        else:
-            ex = wx[j] - x
-            ey = wy[j] - y
-            gx = (x - x0) / cell_m
-            gy = (y - y0) / cell_m
-            if gx >= 0.0 and gx < nx and gy >= 0.0 and gy < ny:
-                c = int(gy) * nx + int(gx)
-                for q in range(cell_start[c], cell_start[c + 1]):
-                    i = cell_obj[q]
-                    d2, cx, cy, inside = closest_on_polygon(edges, obj_start[i], obj_start[i + 1], x, y)
-                    d = math.sqrt(d2)
-                    s = -d if inside else d
-                    if s < dmin:
-                        dmin = s
-                    if d <= range_m and d > 0.0:
-                        mag = scale * math.exp(-d / r) / d
-                        ux = (x - cx) * mag
-                        uy = (y - cy) * mag
-                        if inside:
-                            ux = -ux
-                            uy = -uy
-                        fx += ux
-                        fy += uy
-                        if vortex:
-                            if -uy * ex + ux * ey < 0.0:
-                                vx += uy
-                                vy += -ux
-                            else:
-                                vx += -uy
-                                vy += ux
-            if not dmin <= range_m:
-                # no listed obstacle within range: the nearest may be any one
-                dmin = math.inf
-                for i in range(k_obst):
-                    d2, cx, cy, inside = closest_on_polygon(edges, obj_start[i], obj_start[i + 1], x, y)
-                    d = math.sqrt(d2)
-                    s = -d if inside else d
-                    if s < dmin:
-                        dmin = s
+        fx, fy, vx, vy, dmin = obstacle_force_at(edges, obj_start, x0, y0, cell_m, nx, ny, cell_start, cell_obj,
+                                                 px[j], py[j], wx[j], wy[j], u0, r, range_m, vortex)
         out[0, j] = fx
         out[1, j] = fy
         out[2, j] = vx

@@ -28,7 +28,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import tomllib
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path as FsPath
@@ -41,7 +40,7 @@ from ..models.geometry import WalkerGeometry
 from ..sim.config import Problems, build_params, config_key, section, select
 from ..sim.keys import MapOptions, RunOptions
 from ..sim.result import Result
-from ..sim.scenario import ScenarioError
+from ..sim.scenario import ScenarioError, load_map_section, read_scenario_file  # noqa: F401 (re-exported)
 from ..sim.world import World
 from .controller import SocialForceController
 from .field import ObstacleField
@@ -134,29 +133,6 @@ def _parse_sim(sec: dict[str, Any], problems: Problems) -> tuple[RunOptions, Gro
     return run or RunOptions(), settings or GroupSimSettings()
 
 
-def _load_map(mc: MapOptions, source: str | None, problems: Problems) -> Any:
-    """The map of ``[map] file`` (relative to the scenario's folder) or ``[map] name``."""
-    from ..planning import MapError, bundled_maps, load_bundled_map, load_map
-
-    if mc.file is not None and mc.name is not None:
-        problems.append(("map", "give either file or name, not both"))
-        return None
-    try:
-        if mc.name is not None:
-            if mc.name not in bundled_maps():
-                problems.append(("map.name", f"expected one of the bundled maps {bundled_maps()}, got {mc.name!r}"))
-                return None
-            return load_bundled_map(mc.name)
-        if mc.file is not None:
-            file = FsPath(mc.file)
-            if not file.is_absolute() and source is not None:
-                file = FsPath(source).parent / file
-            return load_map(file)
-    except MapError as exc:
-        problems.append(("map.file" if mc.file is not None else "map.name", str(exc)))
-    return None
-
-
 def _parse_map(sec: dict[str, Any], source: str | None, problems: Problems
                ) -> tuple[Any, list[Any], list[str]]:
     """``[map]``: the map and the obstacle polygons (the map's obstacles and walls, then
@@ -166,7 +142,7 @@ def _parse_map(sec: dict[str, Any], source: str | None, problems: Problems
     mc = build_params(MapOptions, sec, ("map",), problems)
     if mc is None:
         return None, [], []
-    map_data = _load_map(mc, source, problems)
+    map_data = load_map_section(mc, source, problems)
     polygons = list(mc.obstacles or ())
     labels = [f"obstacle {i}" for i in range(len(polygons))]
     if map_data is not None:
@@ -400,24 +376,6 @@ def parse_group_scenario(data: dict[str, Any], source: str | None = None) -> Gro
     return GroupScenario(controller=controller, users=users.tiled(run.batch),
                          poses=np.tile(poses, (run.batch, 1)), settings=settings, seed=run.seed, batch=run.batch,
                          world=world, route=route, map_data=map_data, source=source, raw=data)
-
-
-def read_scenario_file(path: str | FsPath) -> dict[str, Any]:
-    """The parsed TOML of a scenario file (:class:`ScenarioError` if it cannot be read)."""
-    p = FsPath(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError([("", f"cannot read the file: {exc.strerror or exc}")], str(p)) from None
-    except UnicodeDecodeError as exc:
-        raise ScenarioError([("", f"expected UTF-8 text (TOML), got byte 0x{exc.object[exc.start]:02x} "
-                                  f"at offset {exc.start}")], str(p)) from None
-    try:
-        return tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError([("", f"invalid TOML: {exc}")], str(p)) from None
-    except RecursionError:
-        raise ScenarioError([("", "invalid TOML: arrays or tables nested too deeply")], str(p)) from None
 
 
 def load_group_scenario(path: str | FsPath) -> GroupScenario:

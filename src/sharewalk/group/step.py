@@ -22,7 +22,7 @@ from numpy.typing import NDArray
 
 from ..kernels import kernel, prange
 from .automaton import attitude_rate, automaton
-from .field import ObstacleField, closest_on_polygon, obstacle_forces_reference
+from .field import ObstacleField, obstacle_force_at, obstacle_forces_reference
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -166,7 +166,6 @@ def social_force_step(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatA
     cos1, cos2, kappa, alpha, kappa_b, force_min = prm[11], prm[12], prm[13], prm[14], prm[15], prm[16]
     wp_radius, goal_radius = prm[17], prm[18]
     last = len(waypoints) - 1
-    k_obst = len(obj_start) - 1
     for g in prange(b // n):
         lo = g * n
         # navigation, presence, force points
@@ -236,47 +235,9 @@ def social_force_step(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatA
             dw = math.hypot(dx, dy)
             fax = kappa_a / dw * dx if dw > 0.0 else 0.0
             fay = kappa_a / dw * dy if dw > 0.0 else 0.0
-            # obstacles and vortex (as group.obstacle_forces)
-            fox = 0.0
-            foy = 0.0
-            fvx = 0.0
-            fvy = 0.0
-            dmin = math.inf
-            gx = (px - x0) / cell_m
-            gy = (py - y0) / cell_m
-            if gx >= 0.0 and gx < nx and gy >= 0.0 and gy < ny:
-                c = int(gy) * nx + int(gx)
-                for qq in range(cell_start[c], cell_start[c + 1]):
-                    o = cell_obj[qq]
-                    d2o, ccx, ccy, inside = closest_on_polygon(edges, obj_start[o], obj_start[o + 1], px, py)
-                    d = math.sqrt(d2o)
-                    s = -d if inside else d
-                    if s < dmin:
-                        dmin = s
-                    if d <= rng and d > 0.0:
-                        mag = u0_obs / r_obs * math.exp(-d / r_obs) / d
-                        ux = (px - ccx) * mag
-                        uy = (py - ccy) * mag
-                        if inside:
-                            ux = -ux
-                            uy = -uy
-                        fox += ux
-                        foy += uy
-                        if vortex:
-                            if -uy * dx + ux * dy < 0.0:
-                                fvx += uy
-                                fvy += -ux
-                            else:
-                                fvx += -uy
-                                fvy += ux
-            if not dmin <= rng:
-                dmin = math.inf
-                for o in range(k_obst):
-                    d2o, ccx, ccy, inside = closest_on_polygon(edges, obj_start[o], obj_start[o + 1], px, py)
-                    d = math.sqrt(d2o)
-                    s = -d if inside else d
-                    if s < dmin:
-                        dmin = s
+            # obstacles and vortex (group.obstacle_forces)
+            fox, foy, fvx, fvy, dmin = obstacle_force_at(edges, obj_start, x0, y0, cell_m, nx, ny, cell_start,
+                                                         cell_obj, px, py, wx, wy, u0_obs, r_obs, rng, vortex)
             # the other walkers of the group
             fhx = 0.0
             fhy = 0.0

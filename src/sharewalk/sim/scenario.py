@@ -173,7 +173,7 @@ def _parse_map(sec: dict[str, Any], source: str | None, problems: Problems) -> t
     mc = build_params(MapOptions, sec, ("map",), problems)
     if mc is None:
         return None, None
-    map_data = _load_map_section(mc, source, problems)
+    map_data = load_map_section(mc, source, problems)
     polygons = list(mc.obstacles or ())
     labels = [f"obstacle {i}" for i in range(len(polygons))]  # under the key map.obstacles
     if map_data is not None:
@@ -366,7 +366,7 @@ def _annotate_clearance(sec: Any, path: Path | None, world: World | None, proble
     path.set_clearance(*clearance_profile(path, world))
 
 
-def _load_map_section(mc: Any, source: str | None, problems: list[tuple[str, str]]) -> Any:
+def load_map_section(mc: Any, source: str | None, problems: list[tuple[str, str]]) -> Any:
     """The map of ``[map] file`` (relative to the scenario's folder) or ``[map] name``."""
     from ..planning import MapError, bundled_maps, load_bundled_map, load_map
 
@@ -436,8 +436,8 @@ def _compatibility(strategy: str, controller: Any, walker: Walker) -> list[tuple
     return out
 
 
-def load_scenario(path: str | FsPath) -> Scenario:
-    """Read and validate a scenario TOML file (:class:`ScenarioError` if invalid)."""
+def read_scenario_file(path: str | FsPath) -> dict[str, Any]:
+    """The parsed TOML of a scenario file (:class:`ScenarioError` if it cannot be read)."""
     p = FsPath(path)
     try:
         text = p.read_text(encoding="utf-8")
@@ -447,12 +447,16 @@ def load_scenario(path: str | FsPath) -> Scenario:
         raise ScenarioError([("", f"expected UTF-8 text (TOML), got byte 0x{exc.object[exc.start]:02x} "
                                   f"at offset {exc.start}")], str(p)) from None
     try:
-        data = tomllib.loads(text)
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError([("", f"invalid TOML: {exc}")], str(p)) from None
     except RecursionError:
         raise ScenarioError([("", "invalid TOML: arrays or tables nested too deeply")], str(p)) from None
-    return parse_scenario(data, source=str(p))
+
+
+def load_scenario(path: str | FsPath) -> Scenario:
+    """Read and validate a scenario TOML file (:class:`ScenarioError` if invalid)."""
+    return parse_scenario(read_scenario_file(path), source=str(FsPath(path)))
 
 
 def simulate(scenario: Scenario, *, seed: int | None = None, batch: int | None = None,
