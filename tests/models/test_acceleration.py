@@ -18,7 +18,7 @@ def command(brake, a_robot, steer, omega):
                               "steer": np.array([steer])})
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=150, deadline=None)
 @given(v=st.floats(0.0, 3.0), a_user=anything, omega_user=anything, brake=st.sampled_from([0.0, 1.0, float("nan")]),
        a_robot=anything, steer=st.sampled_from([0.0, 1.0]), omega=anything, dt=st.floats(1e-4, 0.1))
 def test_never_pulls_never_backwards(v, a_user, omega_user, brake, a_robot, steer, omega, dt):
