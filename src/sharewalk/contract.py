@@ -44,7 +44,10 @@ class Observation(NamedTuple):
     (steering encoders, (7.1) and (7.8)); they are ``None`` for other walkers.
     ``actuated`` is 1 where the walker's drive motors moved it during the last step (the
     drives' own feedback, which lags the commands by any actuation delay), ``None`` when
-    the walker has no such motors or before the first step.
+    the walker has no such motors or before the first step. ``people`` is what a group
+    controller perceives of the people around (chapter 9): ``(G, P, 4)`` rows ``[x, y,
+    vx, vy]`` [m, m/s] of the people near each group, NaN rows for nobody; ``None``:
+    nobody is perceived.
     """
 
     t: float
@@ -57,6 +60,7 @@ class Observation(NamedTuple):
     phi: FloatArray | None = None
     phi_rate: FloatArray | None = None
     actuated: FloatArray | None = None
+    people: FloatArray | None = None
 
 
 @dataclass(frozen=True, slots=True)

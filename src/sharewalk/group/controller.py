@@ -46,7 +46,8 @@ from ..models.geometry import WalkerGeometry
 from . import consensus
 from .automaton import attitude_rate, automaton  # noqa: F401  (re-exported: the automaton's functions)
 from .field import ObstacleField
-from .params import CohesionParams, ForceParams, GroupOptions, SocialForceParams
+from .limit_cycles import route_directions
+from .params import CohesionParams, ForceParams, GroupOptions, LimitCycleParams, SocialForceParams
 from .step import PARAMS, ROWS, field_arrays, social_force_step
 
 FloatArray = NDArray[np.float64]
@@ -92,7 +93,7 @@ class SocialForceController:
     def __init__(self, waypoints: ArrayLike, group_size: int, *, params: SocialForceParams | None = None,
                  forces: ForceParams | None = None, cohesion: CohesionParams | None = None,
                  options: GroupOptions | None = None, field: ObstacleField | None = None,
-                 geometry: WalkerGeometry | None = None) -> None:
+                 geometry: WalkerGeometry | None = None, limit_cycle: LimitCycleParams | None = None) -> None:
         wp = np.asarray(waypoints, dtype=float)
         if wp.ndim != 2 or wp.shape[1] != 2 or len(wp) < 1 or not np.all(np.isfinite(wp)):
             raise ValueError(f"waypoints: expected a (K, 2) array of finite [x, y] in metres, got shape {wp.shape}")
@@ -106,16 +107,23 @@ class SocialForceController:
         self.options = options or GroupOptions()
         self.field = field
         self.geometry = geometry or WalkerGeometry()
-        p, f, c, o = self.params, self.forces, self.cohesion, self.options
+        self.limit_cycle = limit_cycle or LimitCycleParams()
+        p, f, c, o, lc = self.params, self.forces, self.cohesion, self.options, self.limit_cycle
+        b1, b2, nu, x_c = lc.curve()
         values = {"footprint_offset": self.geometry.footprint_offset, "kappa_a": f.kappa_a, "u0_obs": f.u0_obs,
                   "r_obs": f.r_obs, "obstacle_range": f.obstacle_range if field is None else field.range_m,
                   "vortex": float(f.vortex), "u0_h": f.u0_h, "r_h": f.r_h, "d1": c.d1, "d2": c.d2, "f_max": c.f_max,
                   "cos_theta1": math.cos(p.theta1), "cos_theta2": math.cos(p.theta2), "kappa": p.kappa,
                   "alpha": p.alpha, "kappa_b": p.kappa_b, "force_min": p.force_min,
-                  "waypoint_radius": o.waypoint_radius, "goal_radius": o.goal_radius}
+                  "waypoint_radius": o.waypoint_radius, "goal_radius": o.goal_radius,
+                  "lc_enabled": float(lc.enabled), "lc_b1": b1, "lc_b2": b2, "lc_nu": nu, "lc_x_c": x_c,
+                  "lc_f_max": lc.f_max, "lc_f_min": lc.f_min, "lc_gain": lc.feedback_gain, "lc_w1": lc.w1,
+                  "lc_w2": lc.w2, "lc_w3": lc.w3, "lc_v_bar": lc.v_bar, "lc_theta": lc.theta, "lc_alpha0": lc.alpha0}
         #: The scalar parameters of the compiled step (:data:`~sharewalk.group.step.PARAMS`).
         self.prm = np.array([values[name] for name in PARAMS], dtype=float)
         self._field_arrays: tuple[Any, ...] = field_arrays(field)
+        self._route_dirs = route_directions(wp)
+        self._nobody: dict[int, FloatArray] = {}
 
     @property
     def plot_thresholds(self) -> Mapping[str, float]:
@@ -161,8 +169,16 @@ class SocialForceController:
             _, arrived = self._navigate(state, px, py, ok)
             cx, cy = self._centroid(state, px, py, ok & ~arrived)
             exact = False
+        people = observation.people
+        if people is None:
+            groups = len(x) // self.group_size
+            people = self._nobody.get(groups)
+            if people is None:
+                people = self._nobody.setdefault(groups, np.zeros((groups, 0, 4)))
+        else:
+            people = _people(people, len(x) // self.group_size)
         out = social_force_step(x, y, theta, v, state.q, state.waypoint, state.arrived, cx, cy, self.waypoints,
-                                *self._field_arrays, self.group_size, exact, self.prm)
+                                *self._field_arrays, self.group_size, exact, self.prm, people, self._route_dirs)
         q, _, _, waypoint, arrived, present, cx, cy, omega, brake, a_robot, authority, heading_ref = out[:13]
         cmd = Command(authority=authority, omega=omega,
                       actuators={"brake": brake, "brake_accel": a_robot, "steer": q, "heading_ref": heading_ref},
@@ -243,6 +259,16 @@ class StepSignals(Mapping[str, FloatArray]):
 
 assert ROWS[:14] == ("q", "lm", "mode", "waypoint", "arrived", "present", "cx", "cy", "omega", "brake", "a_robot",
                      "authority", "heading_ref", "e_theta")
+
+
+def _people(people: Any, groups: int) -> FloatArray:
+    """The perceived people as a contiguous ``(G, P, 4)`` float array."""
+    arr = people if (type(people) is np.ndarray and people.dtype == np.float64 and people.flags.c_contiguous) \
+        else np.ascontiguousarray(people, dtype=float)
+    if arr.ndim != 3 or arr.shape[0] != groups or arr.shape[2] != 4:
+        raise ValueError(f"observation.people: expected a ({groups}, P, 4) array of [x, y, vx, vy] per group, "
+                         f"got shape {arr.shape}")
+    return arr
 
 
 def _floats(a: Any) -> FloatArray:

@@ -146,3 +146,69 @@ class GroupOptions:
 
     def __post_init__(self) -> None:
         validate(self)
+
+
+@dataclass(frozen=True, kw_only=True)
+class LimitCycleParams:
+    """``[limit_cycle]``: the avoidance of moving people by limit cycles (§9.7).
+
+    Around each person the walker feels, inside a closed curve, the force of the vector
+    field (9.18) turned to the oval's heading (9.20)-(9.21): the oval
+    ``(x1/b1)^2 + (x2/b2)^2 exp(nu x1) = 1`` with the person at ``[x_c, 0]`` of its own
+    frame (the unstable equilibrium moved onto the person) and its x axis towards the
+    walker's route back (the walker approaches from ``x1 > 0``). ``shape``: ``"circle"``
+    (radius ``b1``, the person at the centre: (9.13)), ``"ellipse"`` (``b1``, ``b2``, the
+    person at the centre) or ``"oval"`` (every constant). Its magnitude is (9.14), its
+    direction of rotation (9.19). The thesis gives no values; these are chosen for a
+    walker at 1 m/s among people at 1-1.5 m/s (a 0.8 m footprint each side)."""
+
+    enabled: bool = param(True, unit="", source="§9.7", doc="avoid moving people with limit cycles (off: their "
+                                                            "social-force repulsion only)")
+    shape: str = param("oval", unit="", source="§9.7.1-9.7.2, Fig 9.11", doc="the closed curve",
+                       choices=("circle", "ellipse", "oval"))
+    b1: float = param(2.5, unit="m", symbol="b_1", source="§9.7.2; chosen", doc="semi-axis along the oval's heading "
+                      "(the circle's radius)", gt=0.0, le=50.0)
+    b2: float = param(1.5, unit="m", symbol="b_2", source="§9.7.2; chosen", doc="semi-axis across it", gt=0.0,
+                      le=50.0)
+    nu: float = param(0.5, unit="1/m", symbol="nu", source="§9.7.2; chosen (0: an ellipse)",
+                      doc="deformation: the oval narrows towards the walker and widens behind the person", ge=0.0,
+                      le=10.0)
+    x_c: float = param(-0.8, unit="m", symbol="x_c", source="§9.7.2; chosen (|x_c| < b1)",
+                       doc="where the person sits on the oval's axis, behind its centre (the unstable equilibrium)",
+                       ge=-50.0, le=0.0)
+    f_max: float = param(2.0, unit="", symbol="F_max", source="(9.14); chosen (2 kappa_a)",
+                         doc="the limit cycle's force on its curve", ge=0.0, le=1e3)
+    f_min: float = param(1.0, unit="", symbol="F_min", source="(9.14); chosen", doc="its force at the centre",
+                         ge=0.0, le=1e3)
+    feedback_gain: float = param(1.0, unit="", symbol="alpha", source="(9.13) (1 in (9.18))",
+                                 doc="weight of the feedback towards the curve against the rotation", gt=0.0, le=100.0)
+    w1: float = param(1.0, unit="", symbol="w_1", source="(9.19); chosen", doc="weight of going round on the "
+                      "waypoint's side", ge=0.0, le=100.0)
+    w2: float = param(1.0, unit="", symbol="w_2", source="(9.19); chosen", doc="weight of going round on the "
+                      "walker's heading's side", ge=0.0, le=100.0)
+    w3: float = param(3.0, unit="", symbol="w_3", source="(9.19); chosen (safety first)",
+                      doc="weight of passing behind a moving person", ge=0.0, le=100.0)
+    v_bar: float = param(0.3, unit="m/s", symbol="v_bar_obs", source="(9.19), Fig 9.17; chosen",
+                         doc="f4 reaches 1 at this speed of the person", gt=0.0, le=10.0)
+    theta: float = param(math.radians(30.0), unit="rad", symbol="Theta", source="(9.19), Fig 9.17; chosen",
+                         doc="f5 reaches 1 when the walker's and the person's headings differ by this (overtaking "
+                             "below)", gt=0.0, lt=math.pi / 2)
+    alpha0: float = param(math.radians(10.0), unit="rad", symbol="alpha_0", source="(9.21); chosen",
+                          doc="the oval's heading turned off the person-to-walker line when it would push back",
+                          ge=0.0, lt=math.pi / 2)
+
+    def __post_init__(self) -> None:
+        validate(self)
+        if self.f_min > self.f_max:
+            raise ParameterError("f_min", f"expected F_min <= F_max (= {self.f_max:g}), got {self.f_min:g}")
+        if self.shape == "oval" and not abs(self.x_c) < self.b1:
+            raise ParameterError("x_c", f"expected |x_c| < b1 (= {self.b1:g} m): the person inside the oval, "
+                                 f"got {self.x_c:g}")
+
+    def curve(self) -> tuple[float, float, float, float]:
+        """``(b1, b2, nu, x_c)`` of the shape (the circle and the ellipse centred on the person)."""
+        if self.shape == "circle":
+            return self.b1, self.b1, 0.0, 0.0
+        if self.shape == "ellipse":
+            return self.b1, self.b2, 0.0, 0.0
+        return self.b1, self.b2, self.nu, self.x_c

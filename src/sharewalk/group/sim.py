@@ -65,6 +65,9 @@ class GroupSimSettings:
                                   ge=1, le=MAX_STEPS)
     stop_on_collision: bool = param(True, unit="", doc="stop a walker when its footprint touches an obstacle "
                                                        "or another walker's")
+    person_radius: float = param(0.25, unit="m", symbol="", source="chosen (a person's body disc)",
+                                 doc="a walker's footprint within this of a person's centre is a contact "
+                                     "(pedestrian_collisions)", gt=0.0, le=2.0)
 
     def __post_init__(self) -> None:
         validate(self)
@@ -182,13 +185,18 @@ def step_statistics(acc: FloatArray, active: FloatArray, obstacle_distance: Floa
 def simulate_group(controller: GroupController, users: GroupUsers, pose: ArrayLike,
                    settings: GroupSimSettings | None = None, *, walker: AccelerationWalker | None = None,
                    speed: ArrayLike = 0.0, route: Path | None = None, world: Any = None,
-                   progress: Callable[[float], None] | None = None, info: dict[str, Any] | None = None) -> Result:
+                   progress: Callable[[float], None] | None = None, info: dict[str, Any] | None = None,
+                   crowd: Any = None) -> Result:
     """Simulate the walkers at ``pose`` (``(B, 3)``: ``[x, y, theta]``, ``B`` a multiple of
     the controller's group size) from ``speed`` [m/s].
 
     ``route`` is the reference the log's frame columns (``s``, ``l_y``, ``distance``) and
     the core metrics measure against (default: the line through the waypoints); ``world``
-    (a :class:`~sharewalk.sim.world.World`) is drawn by the figures.
+    (a :class:`~sharewalk.sim.world.World`) is drawn by the figures. ``crowd`` (a
+    :class:`~sharewalk.group.people.Crowd`: scripted, replayed or reacting people) moves
+    among the walkers: each group perceives its own people (``Observation.people``), the
+    log keeps them (``people_x``, ``people_y``, ``people_vx``, ``people_vy``: ``(T, G,
+    P)`` arrays in ``Result.info["people"]``) and the metrics count the encounters.
     """
     kernels.activate()  # the compiled kernels, as the single-walker loop (sharewalk.kernels)
     settings = settings or GroupSimSettings()
@@ -215,16 +223,24 @@ def simulate_group(controller: GroupController, users: GroupUsers, pose: ArrayLi
     log = _Log(steps // every + 1, b)
     proj = route.project(state.x, state.y)
     t = 0.0
+    groups = b // n
+    people_state = None if crowd is None else crowd.init(groups)
+    people = None if crowd is None else crowd.observe(people_state)
+    pairs = None if crowd is None else np.full((3, b, people.shape[1]), np.inf)  # min distance, side, t at min
+    if pairs is not None:
+        pairs[1:] = np.nan
+    people_log = None if crowd is None else np.full((steps // every + 1, groups, people.shape[1], 4), np.nan)
+    person_radius = settings.person_radius
     everyone = True  # every walker active: the observation is the state itself
     stop_on_collision = settings.stop_on_collision
     cues = controller.cues
     for k in range(steps):
         t = k * dt
         if everyone:
-            obs = Observation(t, state.x, state.y, state.theta, state.v, omega)
+            obs = Observation(t, state.x, state.y, state.theta, state.v, omega, people=people)
         else:
             nan = np.where(active, 0.0, np.nan)
-            obs = Observation(t, state.x + nan, state.y + nan, state.theta + nan, state.v, omega)
+            obs = Observation(t, state.x + nan, state.y + nan, state.theta + nan, state.v, omega, people=people)
         cstate, cmd = controller.step(cstate, obs, dt)
         sig = cmd.signals
         acc = step_statistics(acc, active_f, sig["obstacle_distance"], sig["nearest_walker"], sig["mode"],
@@ -238,6 +254,12 @@ def simulate_group(controller: GroupController, users: GroupUsers, pose: ArrayLi
         actuators = cmd.actuators
         intent = users.step(obs, {name: actuators[name] for name in cues})
         new, motion = walker.step(state, intent, cmd, dt)
+        if crowd is not None:
+            _encounters(pairs, sig["force_x"], sig["force_y"], active, people, n, t)
+            if k % every == 0 and log.n < len(people_log):
+                people_log[log.n] = people
+            people_state = crowd.step(people_state, t, dt, np.column_stack([sig["force_x"], sig["force_y"]]), n)
+            people = crowd.observe(people_state)
         if k % every == 0:
             # tracked locally between logged rows a step apart, searched globally otherwise
             proj = (route.track(state.x, state.y, proj) if every == 1 and k % 25
@@ -262,9 +284,15 @@ def simulate_group(controller: GroupController, users: GroupUsers, pose: ArrayLi
                                    min_clearance=stats["min_clearance"] if obstacles else None,
                                    steps=stats["steps"].astype(np.int64), step_dt=dt)
     metrics.update(group_metrics(stats, arrival, n, obstacles))
+    if crowd is not None:
+        metrics.update(pedestrian_metrics(pairs, radius + person_radius))
     result_info = {"strategy": "social_force", "vehicle": walker.name, "group_size": controller.group_size,
                    "groups": b // controller.group_size, "waypoints": controller.waypoints.tolist(),
                    "plots": ("group",), "thresholds": dict(controller.plot_thresholds)}
+    if crowd is not None:
+        kept = people_log[: log.n]
+        result_info["people"] = {"x": kept[..., 0], "y": kept[..., 1], "vx": kept[..., 2], "vy": kept[..., 3],
+                                 "radius_m": person_radius}
     result_info.update(info or {})
     if progress is not None:
         progress(1.0)
@@ -314,6 +342,44 @@ def _route(waypoints: FloatArray, pose: FloatArray) -> Path:
     """The default route: from the group's start (the centroid of the poses) through the
     waypoints, corners rounded (:func:`polyline_route`)."""
     return polyline_route(np.vstack([pose[:, :2].mean(axis=0), waypoints]))
+
+
+#: A walker and a person whose closest approach is within this [m] had an encounter
+#: (counted by ``passed_behind_fraction``).
+ENCOUNTER_M = 3.0
+
+
+def _encounters(pairs: FloatArray, fx: FloatArray, fy: FloatArray, active: NDArray[np.bool_], people: FloatArray,
+                n: int, t: float) -> None:
+    """Per walker and person: the closest approach so far, and on which side of the
+    person's motion the walker was then (1: behind, ``(p_walker - p_person) . v_person <
+    0``; 0: in front)."""
+    crowd = np.repeat(people, n, axis=0)
+    dx, dy = fx[:, None] - crowd[..., 0], fy[:, None] - crowd[..., 1]
+    d = np.where(active[:, None], np.hypot(dx, dy), np.nan)
+    closer = d < pairs[0]
+    if closer.any():
+        behind = (dx * crowd[..., 2] + dy * crowd[..., 3]) < 0.0
+        pairs[0] = np.where(closer, d, pairs[0])
+        pairs[1] = np.where(closer, behind, pairs[1])
+        pairs[2] = np.where(closer, t, pairs[2])
+
+
+def pedestrian_metrics(pairs: FloatArray, contact_m: float) -> dict[str, Any]:
+    """``min_pedestrian_distance_m`` (footprint centre to a person's centre),
+    ``pedestrian_collisions`` (walker-person pairs that came closer than the footprint
+    radius plus the person's), ``passed_behind_fraction`` (of the encounters, closest
+    approach within :data:`ENCOUNTER_M`, those where the walker was behind the person),
+    ``pedestrian_encounters``."""
+    d = pairs[0]
+    seen = np.isfinite(d)
+    met = seen & (d < ENCOUNTER_M)
+    return {
+        "min_pedestrian_distance_m": float(d[seen].min()) if seen.any() else None,
+        "pedestrian_collisions": int((seen & (d < contact_m)).sum()),
+        "pedestrian_encounters": int(met.sum()),
+        "passed_behind_fraction": float(np.mean(pairs[1][met] > 0.5)) if met.any() else None,
+    }
 
 
 def group_metrics(stats: dict[str, FloatArray], arrival: FloatArray, group_size: int, obstacles: bool = True

@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from ..kernels import kernel, prange
 from .automaton import attitude_rate, automaton
 from .field import ObstacleField, obstacle_force_at, obstacle_forces_reference
+from .limit_cycles import PLAIN, TINY, limit_cycle_force, route_directions
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -30,12 +31,13 @@ IntArray = NDArray[np.int64]
 #: The scalar parameters in ``prm``, in order.
 PARAMS = ("footprint_offset", "kappa_a", "u0_obs", "r_obs", "obstacle_range", "vortex", "u0_h", "r_h", "d1", "d2",
           "f_max", "cos_theta1", "cos_theta2", "kappa", "alpha", "kappa_b", "force_min", "waypoint_radius",
-          "goal_radius")
+          "goal_radius", "lc_enabled", "lc_b1", "lc_b2", "lc_nu", "lc_x_c", "lc_f_max", "lc_f_min", "lc_gain", "lc_w1",
+          "lc_w2", "lc_w3", "lc_v_bar", "lc_theta", "lc_alpha0")
 #: The rows of the step's output, in order.
 ROWS = ("q", "lm", "mode", "waypoint", "arrived", "present", "cx", "cy", "omega", "brake", "a_robot", "authority",
         "heading_ref", "e_theta", "F_a_x", "F_a_y", "F_obs_x", "F_obs_y", "F_vortex_x", "F_vortex_y", "F_h_x",
         "F_h_y", "F_c_x", "F_c_y", "F_tot_x", "F_tot_y", "F_per_x", "F_per_y", "obstacle_distance",
-        "nearest_walker", "force_x", "force_y")
+        "nearest_walker", "force_x", "force_y", "F_p_x", "F_p_y", "F_lc_x", "F_lc_y", "nearest_person")
 _P = {name: i for i, name in enumerate(PARAMS)}
 _R = {name: i for i, name in enumerate(ROWS)}
 
@@ -52,7 +54,8 @@ def social_force_step_reference(x: FloatArray, y: FloatArray, theta: FloatArray,
                                 waypoint_prev: FloatArray, arrived_prev: FloatArray, cx_in: FloatArray,
                                 cy_in: FloatArray, waypoints: FloatArray, edges: FloatArray, obj_start: IntArray,
                                 x0: float, y0: float, cell_m: float, nx: int, ny: int, cell_start: IntArray,
-                                cell_obj: IntArray, group_size: int, exact: bool, prm: FloatArray) -> FloatArray:
+                                cell_obj: IntArray, group_size: int, exact: bool, prm: FloatArray,
+                                people: FloatArray, route_dirs: FloatArray) -> FloatArray:
     """The step, vectorized with numpy (the module docstring)."""
     from . import consensus
     from .forces import attraction, cohesion, walker_repulsion
@@ -103,8 +106,13 @@ def social_force_step_reference(x: FloatArray, y: FloatArray, theta: FloatArray,
         out[_R[name + "_y"]] = np.where(present, fy, 0.0)
     per_x = out[_R["F_a_x"]] + out[_R["F_obs_x"]] + out[_R["F_vortex_x"]]
     per_y = out[_R["F_a_y"]] + out[_R["F_obs_y"]] + out[_R["F_vortex_y"]]
-    tot_x = per_x + out[_R["F_c_x"]] + out[_R["F_h_x"]]
-    tot_y = per_y + out[_R["F_c_y"]] + out[_R["F_h_y"]]
+    fp, flc, near_p = _people_forces(zx, zy, hx, hy, per_x, per_y, wx, wy, k, present, n, prm, people, waypoints,
+                                     route_dirs)
+    out[_R["F_p_x"]], out[_R["F_p_y"]] = fp
+    out[_R["F_lc_x"]], out[_R["F_lc_y"]] = flc
+    out[_R["nearest_person"]] = near_p
+    tot_x = per_x + out[_R["F_c_x"]] + out[_R["F_h_x"]] + fp[0] + flc[0]
+    tot_y = per_y + out[_R["F_c_y"]] + out[_R["F_h_y"]] + fp[1] + flc[1]
     # the automaton of Fig 9.8 (§9.6)
     q, lm, ux, uy = automaton(q_prev > 0.5, hx, hy, (tot_x, tot_y), (per_x, per_y), prm[_P["cos_theta1"]],
                               prm[_P["cos_theta2"]], prm[_P["force_min"]])
@@ -132,6 +140,54 @@ def social_force_step_reference(x: FloatArray, y: FloatArray, theta: FloatArray,
     return out
 
 
+def _people_forces(px: FloatArray, py: FloatArray, hx: FloatArray, hy: FloatArray, per_x: FloatArray,
+                   per_y: FloatArray, wx: FloatArray, wy: FloatArray, k: IntArray, present: NDArray[np.bool_], n: int,
+                   prm: FloatArray, people: FloatArray, waypoints: FloatArray, route_dirs: FloatArray
+                   ) -> tuple[tuple[FloatArray, FloatArray], tuple[FloatArray, FloatArray], FloatArray]:
+    """The people's social-force repulsion ``F_p`` (as another walker's, ``U_0^h exp(-d /
+    R_h)``) and their limit-cycle forces ``F_lc`` (:mod:`.limit_cycles`), summed over
+    the people of each walker's group (``people``: (G, P, 4), NaN rows absent), and the
+    distance to the nearest person (``inf``: nobody)."""
+    b = len(px)
+    zero = np.zeros(b)
+    if people.shape[1] == 0:
+        return (zero, zero), (zero.copy(), zero.copy()), np.full(b, np.inf)
+    crowd = np.repeat(people, n, axis=0)  # (B, P, 4): each walker's group's people
+    ox, oy, ovx, ovy = (crowd[..., c] for c in range(4))
+    here = np.isfinite(ox) & np.isfinite(oy) & np.isfinite(ovx) & np.isfinite(ovy) & present[:, None]
+    ox, oy = np.where(here, ox, 0.0), np.where(here, oy, 0.0)
+    ovx, ovy = np.where(here, ovx, 0.0), np.where(here, ovy, 0.0)
+    dx, dy = px[:, None] - ox, py[:, None] - oy
+    d = np.hypot(dx, dy)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        kk = np.where(here & (d > 0.0), prm[_P["u0_h"]] / prm[_P["r_h"]] * np.exp(-d / prm[_P["r_h"]]) / d, 0.0)
+    fp = ((kk * dx).sum(axis=1), (kk * dy).sum(axis=1))
+    nearest = np.where(here, d, np.inf).min(axis=1)
+    if not prm[_P["lc_enabled"]] > 0.5:
+        return fp, (zero.copy(), zero.copy()), nearest
+    pmag = np.hypot(per_x, per_y)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        hpx = np.where(pmag > 0.0, per_x / pmag, hx)[:, None]
+        hpy = np.where(pmag > 0.0, per_y / pmag, hy)[:, None]
+    # the route's direction at the waypoint closest to each person (9.20)
+    near_wp = np.argmin(np.hypot(ox[..., None] - waypoints[:, 0], oy[..., None] - waypoints[:, 1]), axis=2)
+    if len(waypoints) > 1:
+        rx, ry = route_dirs[near_wp, 0], route_dirs[near_wp, 1]
+    else:
+        gx, gy = (wx - px)[:, None], (wy - py)[:, None]
+        g = np.hypot(gx, gy) + TINY
+        rx, ry = np.broadcast_to(gx / g, d.shape), np.broadcast_to(gy / g, d.shape)
+    lc = PLAIN["limit_cycle_force"]
+    fx, fy, _, _ = lc(px[:, None], py[:, None], hx[:, None], hy[:, None], hpx, hpy, ox, oy, ovx, ovy, rx, ry,
+                      *(prm[_P[name]] for name in _LC))
+    return fp, (np.where(here, fx, 0.0).sum(axis=1), np.where(here, fy, 0.0).sum(axis=1)), nearest
+
+
+#: The limit cycle's constants in ``prm``, in :func:`~.limit_cycles.limit_cycle_force`'s order.
+_LC = ("lc_b1", "lc_b2", "lc_nu", "lc_x_c", "lc_f_max", "lc_f_min", "lc_gain", "lc_w1", "lc_w2", "lc_w3", "lc_v_bar",
+       "lc_theta", "lc_alpha0")
+
+
 def _example() -> tuple[Any, ...]:
     """Two groups of three in the example field of the obstacle kernel: walkers near the
     obstacles and each other, one far from its group, one arrived, one with a NaN
@@ -147,8 +203,12 @@ def _example() -> tuple[Any, ...]:
     arrived = np.array([0.0, 0.0, 0.0, 0.0, 1.0, 0.0])
     waypoints = np.array([[1.8, 2.2], [5.0, 3.0]])
     prm = np.array([0.2, 1.0, 3.13, 0.2, 1.5, 1.0, 8.4, 0.3, 0.5, 2.0, 1.5, math.cos(0.09), math.cos(0.17), 1.0,
-                    0.25, 2.0, 0.2, 1.0, 0.5])
-    return (x, y, theta, v, q, wp, arrived, np.zeros(6), np.zeros(6), waypoints, *field._arrays, 3, True, prm)
+                    0.25, 2.0, 0.2, 1.0, 0.5,
+                    1.0, 2.5, 1.5, 0.5, -0.8, 2.0, 1.0, 1.0, 1.0, 1.0, 3.0, 0.3, 0.52, 0.17])
+    people = np.array([[[0.5, 1.2, 1.0, 0.2], [2.6, 1.9, 0.0, 0.0], [np.nan, np.nan, np.nan, np.nan]],
+                       [[1.0, 2.8, -0.3, -1.2], [3.5, 2.5, 0.1, 0.05], [2.2, 2.9, 0.9, 0.0]]])
+    return (x, y, theta, v, q, wp, arrived, np.zeros(6), np.zeros(6), waypoints, *field._arrays, 3, True, prm, people,
+            route_directions(waypoints))
 
 
 @kernel("group.social_force_step", social_force_step_reference, example=_example, parallel=True)
@@ -156,10 +216,12 @@ def social_force_step(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatA
                       waypoint_prev: FloatArray, arrived_prev: FloatArray, cx_in: FloatArray, cy_in: FloatArray,
                       waypoints: FloatArray, edges: FloatArray, obj_start: IntArray, x0: float, y0: float,
                       cell_m: float, nx: int, ny: int, cell_start: IntArray, cell_obj: IntArray, group_size: int,
-                      exact: bool, prm: FloatArray) -> FloatArray:
+                      exact: bool, prm: FloatArray, people: FloatArray, route_dirs: FloatArray) -> FloatArray:
     b = len(x)
     n = group_size
-    out = np.zeros((32, b))
+    out = np.zeros((37, b))
+    lc_on = prm[19] > 0.5
+    npeople = people.shape[1]
     off, kappa_a, u0_obs, r_obs, rng = prm[0], prm[1], prm[2], prm[3], prm[4]
     vortex = prm[5] > 0.5
     u0_h, r_h, d1, d2, f_max = prm[6], prm[7], prm[8], prm[9], prm[10]
@@ -225,6 +287,7 @@ def social_force_step(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatA
                 out[12, i] = th
                 out[28, i] = math.nan
                 out[29, i] = math.inf
+                out[36, i] = math.inf
                 continue
             k = int(out[3, i])
             wx = waypoints[k, 0]
@@ -267,8 +330,55 @@ def social_force_step(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatA
                 fcy = mag / dc * ey
             perx = fax + fox + fvx
             pery = fay + foy + fvy
-            totx = perx + fcx + fhx
-            toty = pery + fcy + fhy
+            # the people of the group: repulsion, and the limit cycles (9.13)-(9.21)
+            fpx = 0.0
+            fpy = 0.0
+            flx = 0.0
+            fly = 0.0
+            nearest_p = math.inf
+            pm = math.hypot(perx, pery)
+            hpx = perx / pm if pm > 0.0 else hx
+            hpy = pery / pm if pm > 0.0 else hy
+            for pp in range(npeople):
+                ox = people[g, pp, 0]
+                oy = people[g, pp, 1]
+                ovx = people[g, pp, 2]
+                ovy = people[g, pp, 3]
+                if not (math.isfinite(ox) and math.isfinite(oy) and math.isfinite(ovx) and math.isfinite(ovy)):
+                    continue
+                ex = px - ox
+                ey = py - oy
+                d = math.hypot(ex, ey)
+                if d < nearest_p:
+                    nearest_p = d
+                if d > 0.0:
+                    kk = u0_h / r_h * math.exp(-d / r_h) / d
+                    fpx += kk * ex
+                    fpy += kk * ey
+                if lc_on:
+                    if last > 0:
+                        best = 0
+                        bd = math.inf
+                        for kw in range(last + 1):
+                            dw = math.hypot(ox - waypoints[kw, 0], oy - waypoints[kw, 1])
+                            if dw < bd:
+                                bd = dw
+                                best = kw
+                        rx = route_dirs[best, 0]
+                        ry = route_dirs[best, 1]
+                    else:
+                        gx = wx - px
+                        gy = wy - py
+                        gn = math.hypot(gx, gy) + TINY
+                        rx = gx / gn
+                        ry = gy / gn
+                    lx, ly, _, _ = limit_cycle_force(px, py, hx, hy, hpx, hpy, ox, oy, ovx, ovy, rx, ry, prm[20],
+                                                     prm[21], prm[22], prm[23], prm[24], prm[25], prm[26], prm[27],
+                                                     prm[28], prm[29], prm[30], prm[31], prm[32])
+                    flx += lx
+                    fly += ly
+            totx = perx + fcx + fhx + fpx + flx
+            toty = pery + fcy + fhy + fpy + fly
             tmag = math.hypot(totx, toty)
             pmag = math.hypot(perx, pery)
             tx = totx / tmag if tmag > 0.0 else 0.0
@@ -314,4 +424,9 @@ def social_force_step(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatA
             out[27, i] = pery
             out[28, i] = dmin
             out[29, i] = nearest
+            out[32, i] = fpx
+            out[33, i] = fpy
+            out[34, i] = flx
+            out[35, i] = fly
+            out[36, i] = nearest_p
     return out
