@@ -8,6 +8,8 @@ together by the social force model.
   (Fig 9.8) and the strategy ``"social_force"``; :mod:`.step`: its compiled step;
 * :mod:`.consensus`: the group's centroid, exact or by Metropolis consensus (§9.8.2);
 * :mod:`.users`: the cooperative and uncooperative users of §9.8;
+* :mod:`.limit_cycles`: the limit cycles around moving people (§9.7);
+* :mod:`.people`: moving people: scripted, replayed from recordings, reacting (§9.8.3);
 * :mod:`.sim`: the group loop; :mod:`.scenario`: group scenario files.
 
 The walker of (9.1) is :class:`sharewalk.models.acceleration.AccelerationWalker`.
@@ -25,7 +27,9 @@ _LAZY = {
     "ObstacleField": "field", "SocialForceController": "controller", "GroupUsers": "users",
     "GROUP_USERS": "users", "GroupSimSettings": "sim", "simulate_group": "sim", "polyline_route": "sim",
     "GroupScenario": "scenario", "load_group_scenario": "scenario", "parse_group_scenario": "scenario",
-    "simulate_group_scenario": "scenario",
+    "simulate_group_scenario": "scenario", "LimitCycleParams": "params",
+    "load_recording": "people", "Recording": "people", "ScriptedPerson": "people", "ScriptedPeople": "people",
+    "ReplayedPeople": "people", "ReactivePeople": "people", "Crowd": "people", "PedestrianFileError": "people",
 }
 __all__ = sorted(_LAZY)
 
