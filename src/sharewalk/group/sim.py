@@ -347,19 +347,22 @@ def _route(waypoints: FloatArray, pose: FloatArray) -> Path:
 #: A walker and a person whose closest approach is within this [m] had an encounter
 #: (counted by ``passed_behind_fraction``).
 ENCOUNTER_M = 3.0
+#: A person slower than this [m/s] at the closest approach has no "behind".
+MOVING_MPS = 0.2
 
 
 def _encounters(pairs: FloatArray, fx: FloatArray, fy: FloatArray, active: NDArray[np.bool_], people: FloatArray,
                 n: int, t: float) -> None:
     """Per walker and person: the closest approach so far, and on which side of the
     person's motion the walker was then (1: behind, ``(p_walker - p_person) . v_person <
-    0``; 0: in front)."""
+    0``; 0: in front; NaN: the person was not walking, slower than :data:`MOVING_MPS`)."""
     crowd = np.repeat(people, n, axis=0)
     dx, dy = fx[:, None] - crowd[..., 0], fy[:, None] - crowd[..., 1]
     d = np.where(active[:, None], np.hypot(dx, dy), np.nan)
     closer = d < pairs[0]
     if closer.any():
-        behind = (dx * crowd[..., 2] + dy * crowd[..., 3]) < 0.0
+        moving = np.hypot(crowd[..., 2], crowd[..., 3]) >= MOVING_MPS
+        behind = np.where(moving, (dx * crowd[..., 2] + dy * crowd[..., 3]) < 0.0, np.nan)
         pairs[0] = np.where(closer, d, pairs[0])
         pairs[1] = np.where(closer, behind, pairs[1])
         pairs[2] = np.where(closer, t, pairs[2])
@@ -369,16 +372,17 @@ def pedestrian_metrics(pairs: FloatArray, contact_m: float) -> dict[str, Any]:
     """``min_pedestrian_distance_m`` (footprint centre to a person's centre),
     ``pedestrian_collisions`` (walker-person pairs that came closer than the footprint
     radius plus the person's), ``passed_behind_fraction`` (of the encounters, closest
-    approach within :data:`ENCOUNTER_M`, those where the walker was behind the person),
-    ``pedestrian_encounters``."""
+    approach within :data:`ENCOUNTER_M`, with a person walking then, those where the walker
+    was behind the person; ``None`` without any), ``pedestrian_encounters``."""
     d = pairs[0]
     seen = np.isfinite(d)
     met = seen & (d < ENCOUNTER_M)
+    sided = met & np.isfinite(pairs[1])
     return {
         "min_pedestrian_distance_m": float(d[seen].min()) if seen.any() else None,
         "pedestrian_collisions": int((seen & (d < contact_m)).sum()),
         "pedestrian_encounters": int(met.sum()),
-        "passed_behind_fraction": float(np.mean(pairs[1][met] > 0.5)) if met.any() else None,
+        "passed_behind_fraction": float(np.mean(pairs[1][sided] > 0.5)) if sided.any() else None,
     }
 
 
