@@ -105,3 +105,65 @@ def test_an_internal_error_exits_1(scenario, capsys, monkeypatch):
     assert main(["run", scenario()]) == 1
     err = capsys.readouterr().err
     assert "internal error" in err and "Traceback" not in err
+
+
+# ---------------------------------------------------------------- moving people
+PEOPLE_METRICS = ("min_pedestrian_distance_m", "pedestrian_collisions", "pedestrian_encounters",
+                  "passed_behind_fraction")
+SCRIPTED = """
+[[obstacles_moving]]
+start = [5.0, 0.2]
+velocity_mps = [-1.0, 0.0]
+[[obstacles_moving]]
+start = [2.0, -2.0]
+velocity_mps = [0.0, 1.0]
+mode = "back_and_forth"
+period_s = 2.0
+[limit_cycle]
+shape = "circle"
+b1_m = 2.0
+"""
+
+
+def test_a_scripted_people_run_has_the_pedestrian_metrics(scenario, capsys):
+    f = scenario(ONE.format(extra=SCRIPTED))
+    assert main(["run", f, "--json"]) == 0
+    metrics = json.loads(capsys.readouterr().out)
+    assert set(PEOPLE_METRICS) <= set(metrics)
+    assert metrics["pedestrian_encounters"] >= 1 and metrics["min_pedestrian_distance_m"] < 5.0
+
+
+@pytest.mark.slow
+def test_the_replay_example_runs(tmp_path, capsys):
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[1] / "scenarios" / "group" / "group_pedestrians_replay.toml"
+    assert main(["run", str(example), "--json", "--no-log", "--out", str(tmp_path / "o")]) == 0
+    metrics = json.loads(capsys.readouterr().out)
+    assert set(PEOPLE_METRICS) <= set(metrics) and metrics["pedestrian_encounters"] >= 1
+    assert metrics["goal_reached_fraction"] == 1.0
+
+
+@pytest.mark.parametrize(("rows", "line"), [
+    ("0 1 3.0 -4.0\n6 1 3.0\n", "line 2"),                      # a missing column
+    ("0 1 3.0 -4.0\n6 1 NaN -3.5\n", "line 2"),                 # NaN
+    ("6 1 3.0 -3.5\n0 1 3.0 -4.0\n6 1 3.1 -3.4\n", "line 3"),   # frames out of order, one twice
+    ("0 1 3.0 -4.0 1.0\n", "line 1"),                           # neither 4 nor 8 columns
+])
+def test_a_malformed_pedestrian_file_exits_2_naming_file_and_line(scenario, tmp_path, capsys, rows, line):
+    (tmp_path / "walkers_people.txt").write_text(rows)
+    f = scenario(ONE.format(extra='[pedestrians]\nfile = "walkers_people.txt"\n'))
+    assert main(["run", f, "--json"]) == 2
+    captured = capsys.readouterr()
+    assert captured.out == ""
+    err = captured.err
+    assert "crowd.toml" in err and "pedestrians.file" in err and "walkers_people.txt" in err and line in err
+    assert "Traceback" not in err
+
+
+def test_an_unknown_pedestrian_format_exits_2(scenario, tmp_path, capsys):
+    (tmp_path / "p.txt").write_text("0 1 3.0 -4.0\n")
+    f = scenario(ONE.format(extra='[pedestrians]\nfile = "p.txt"\nformat = "csv"\n'))
+    assert main(["run", f]) == 2
+    err = capsys.readouterr().err
+    assert "pedestrians.format" in err and "Traceback" not in err
