@@ -1,6 +1,6 @@
 """Named experiments reproducing the thesis's tables and figures (``sharewalk experiment``)."""
 
-from . import chapter5, chapter6, chapter7, chapter8, chapter9  # noqa: F401  (register the experiments of chapters 5-9)
+from . import chapter5, chapter6, chapter7, chapter8, chapter9, chapter9_people  # noqa: F401  (register the experiments)
 from .base import EXPERIMENTS, Experiment, ExperimentResult, run_experiment, write_experiment
 
 __all__ = ["EXPERIMENTS", "Experiment", "ExperimentResult", "run_experiment", "write_experiment"]

@@ -14,7 +14,18 @@ centroid (``ctrl.centroid_x``, ``ctrl.centroid_y``). Drawn here:
 * :func:`plot_group_speeds`: the speeds and the distances to the centroid against time,
   with the cohesion thresholds ``d1``, ``d2`` (Fig 9.24's waiting);
 * :func:`animate_group`: an MP4 (``imageio-ffmpeg`` installed) or a GIF (Pillow) of the
-  run (the experiments write it through ``ExperimentResult.animations``).
+  run (the experiments write it through ``ExperimentResult.animations``);
+* the people of a run with a crowd (``result.info["people"]``: ``(T, G, P)`` arrays
+  ``x``, ``y``, ``vx``, ``vy`` and ``radius_m``): their trails, their discs and velocity
+  arrows (in :func:`plot_group` at the instants, in :func:`animate_group` at every
+  frame) and, with ``result.info["limit_cycle"]`` (``{"enabled", "b1", "b2", "nu",
+  "x_c"}``, :func:`limit_cycle_info`), the limit cycle's curve (dashed) around each
+  person near a walker, its heading approximated by (9.20) (the route's direction
+  reversed at the waypoint closest to the person);
+* :func:`plot_limit_cycle_shapes`: Fig 9.11, one walker's trajectory past a point
+  obstacle for each shape of the limit cycle, with the curves;
+* :func:`plot_distance_histogram`: distributions of the smallest distance to people;
+* :func:`select_group`: one group of a stacked run, as a run of its own (to draw it).
 
 Figures are built without pyplot (:func:`~sharewalk.viz.plots.subplots`).
 """
@@ -32,6 +43,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 
 from ..group.controller import MODE_ROLES
+from ..group.limit_cycles import route_directions
 from ..sim.result import Result
 from .plots import ROBOT_COLOUR, USER_COLOUR, subplots
 
@@ -57,6 +69,14 @@ ANIMATION_DPI = 80
 #: 640 x 352 pixels at 80 dpi (multiples of 16, as H.264 wants)
 ANIMATION_SIZE = (8.0, 4.4)
 DEFAULT_RADIUS = 0.4
+PERSON_COLOUR = "tab:red"
+LC_COLOUR = "tab:purple"
+#: Seconds of velocity an arrow of a person shows.
+PERSON_ARROW_S = 1.0
+#: A limit cycle is drawn around a person within this of a walker (at that instant) [m].
+LC_DRAW_RANGE = 6.0
+#: Seconds of trail behind a person in an animation.
+PERSON_TRAIL_S = 4.0
 
 
 # ------------------------------------------------------------------ helpers
@@ -163,6 +183,189 @@ def _arrow(fx: float, fy: float) -> tuple[float, float]:
     return u, v
 
 
+# ------------------------------------------------------------------ people and limit cycles
+def limit_cycle_info(params: Any) -> dict[str, Any]:
+    """The ``result.info["limit_cycle"]`` entry of a
+    :class:`~sharewalk.group.params.LimitCycleParams`: its shape's curve."""
+    b1, b2, nu, x_c = params.curve()
+    return {"enabled": bool(params.enabled), "shape": params.shape, "b1": b1, "b2": b2, "nu": nu, "x_c": x_c}
+
+
+def limit_cycle_curve(person_xy: Sequence[float], h_oval: Sequence[float], b1: float, b2: float, nu: float,
+                      x_c: float, n: int = 121) -> tuple[np.ndarray, np.ndarray]:
+    """``(x, y)`` [m] of the closed curve ``rho = 0`` (``(x1/b1)^2 + (x2/b2)^2 exp(nu x1) =
+    1``) around a person at ``person_xy``, the oval's x axis along ``h_oval`` and the person
+    at ``[x_c, 0]`` of the oval's frame (as :func:`~sharewalk.group.limit_cycles.limit_cycle_force`):
+    ``x2 = +-b2 sqrt((1 - (x1/b1)^2) exp(-nu x1))``."""
+    hx, hy = (float(v) for v in h_oval)
+    norm = math.hypot(hx, hy) or 1.0
+    hx, hy = hx / norm, hy / norm
+    u = np.linspace(0.0, math.pi, n)
+    x1 = b1 * np.cos(u)
+    x2 = b2 * np.sqrt(np.clip(1.0 - (x1 / b1) ** 2, 0.0, None) * np.exp(-nu * x1))
+    x1 = np.concatenate([x1, x1[::-1]])
+    x2 = np.concatenate([x2, -x2[::-1]])
+    a1 = x1 - x_c  # relative to the person along the oval's axis
+    return (float(person_xy[0]) + hx * a1 - hy * x2, float(person_xy[1]) + hy * a1 + hx * x2)
+
+
+def oval_heading(result: Result, person_xy: Sequence[float]) -> tuple[float, float]:
+    """(9.20): the route's direction reversed at the waypoint closest to the person (with a
+    single waypoint, the direction from the group's start to it)."""
+    wp = np.asarray(result.info.get("waypoints", []), dtype=float).reshape(-1, 2)
+    if len(wp) == 0:
+        return (-1.0, 0.0)
+    k = int(np.argmin(np.hypot(wp[:, 0] - person_xy[0], wp[:, 1] - person_xy[1])))
+    dirs = route_directions(wp)
+    d = dirs[k]
+    if not np.all(np.isfinite(d)):
+        act = _active(result)[0]
+        sx = float(np.nanmean(np.where(act, result.log["ctrl.force_x"][0], np.nan)))
+        sy = float(np.nanmean(np.where(act, result.log["ctrl.force_y"][0], np.nan)))
+        d = np.array([wp[k, 0] - sx, wp[k, 1] - sy])
+        n = float(np.hypot(*d)) or 1.0
+        d = d / n
+    return (-float(d[0]), -float(d[1]))
+
+
+def _people(result: Result) -> dict[str, Any] | None:
+    people = result.info.get("people")
+    if not people or np.asarray(people["x"]).size == 0:
+        return None
+    return people
+
+
+def _group_rows(result: Result) -> int:
+    return int(result.info.get("group_size", result.batch))
+
+
+def _draw_people(ax, result: Result, instants: Sequence[float]) -> list[Any]:
+    """Trails, and at ``instants`` the discs, velocity arrows and limit cycles of the
+    people (every group's); returns legend handles."""
+    people = _people(result)
+    if people is None:
+        return []
+    px, py = np.asarray(people["x"]), np.asarray(people["y"])
+    pvx, pvy = np.asarray(people["vx"]), np.asarray(people["vy"])
+    pr = float(people.get("radius_m", 0.25))
+    t_rows = min(len(px), len(_times(result)))
+    for g in range(px.shape[1]):
+        for j in range(px.shape[2]):
+            x, y = px[:t_rows, g, j], py[:t_rows, g, j]
+            if np.isfinite(x).any():
+                ax.plot(x, y, "-", color=PERSON_COLOUR, lw=0.6, alpha=0.45, zorder=2)
+    lc = result.info.get("limit_cycle")
+    draw_lc = bool(lc) and bool(lc.get("enabled", True))
+    act = _active(result)
+    fx, fy = result.log["ctrl.force_x"], result.log["ctrl.force_y"]
+    n = _group_rows(result)
+    for k, instant in enumerate(instants):
+        r = min(_row(result, instant), t_rows - 1)
+        shade = 0.35 + 0.65 * (k + 1) / max(len(instants), 1)
+        for g in range(px.shape[1]):
+            wx = np.where(act[r, g * n:(g + 1) * n], fx[r, g * n:(g + 1) * n], np.nan)
+            wy = np.where(act[r, g * n:(g + 1) * n], fy[r, g * n:(g + 1) * n], np.nan)
+            for j in range(px.shape[2]):
+                x, y = float(px[r, g, j]), float(py[r, g, j])
+                if not (math.isfinite(x) and math.isfinite(y)):
+                    continue
+                ax.add_patch(Circle((x, y), pr, fc=PERSON_COLOUR, ec="k", alpha=0.3 * shade + 0.1, lw=0.6,
+                                    zorder=4))
+                vx, vy = float(pvx[r, g, j]), float(pvy[r, g, j])
+                if math.isfinite(vx) and math.hypot(vx, vy) > 1e-6:
+                    ax.annotate("", (x + PERSON_ARROW_S * vx, y + PERSON_ARROW_S * vy), (x, y), zorder=8,
+                                arrowprops={"arrowstyle": "-|>", "color": PERSON_COLOUR, "lw": 1.1, "shrinkA": 0,
+                                            "shrinkB": 0})
+                if draw_lc and np.isfinite(wx).any():
+                    near = float(np.nanmin(np.hypot(wx - x, wy - y)))
+                    if near < LC_DRAW_RANGE:
+                        cx, cy = limit_cycle_curve((x, y), oval_heading(result, (x, y)), lc["b1"], lc["b2"],
+                                                   lc["nu"], lc["x_c"])
+                        ax.plot(cx, cy, "--", color=LC_COLOUR, lw=0.8, alpha=0.4 + 0.4 * shade, zorder=3)
+    handles = [Line2D([], [], color=PERSON_COLOUR, marker="o", alpha=0.6, lw=0.8, label="people (1 s of velocity)")]
+    if draw_lc:
+        handles.append(Line2D([], [], color=LC_COLOUR, ls="--", lw=0.9, label=f"limit cycle ({lc.get('shape', '')})"))
+    return handles
+
+
+def select_group(result: Result, g: int) -> Result:
+    """Group ``g`` of a stacked run as a run of its own (its walkers' columns, its people;
+    the metrics stay those of the whole batch, ``info["selected_group"] = g``)."""
+    n = _group_rows(result)
+    sl = slice(g * n, (g + 1) * n)
+    log = {k: v[:, sl] for k, v in result.log.items()}
+    info = dict(result.info)
+    info["groups"] = 1
+    info["selected_group"] = int(g)
+    people = result.info.get("people")
+    if people:
+        info["people"] = {**{k: np.asarray(people[k])[:, g:g + 1] for k in ("x", "y", "vx", "vy")},
+                          "radius_m": people.get("radius_m", 0.25)}
+    per = list(result.per_walker)[sl] if len(result.per_walker) == result.batch else list(result.per_walker)
+    return Result(log=log, metrics=dict(result.metrics), per_walker=per, path=result.path, world=result.world,
+                  settings=result.settings, info=info)
+
+
+def plot_limit_cycle_shapes(results_by_shape: dict[str, Result], *, title: str | None = None,
+                            obstacle_xy: Sequence[float] | None = None) -> Figure:
+    """Fig 9.11: the trajectory (solid) of one walker past a point obstacle for each shape
+    of the limit cycle, with the shape's curve (dashed, heading (9.20)) around the
+    obstacle. ``results_by_shape``: shape name -> run (its ``info["limit_cycle"]`` gives
+    the curve; a run without one, or disabled, is drawn without a curve)."""
+    fig, ax = subplots(figsize=(10, 4.2))
+    colours = {"circle": "tab:blue", "ellipse": "tab:orange", "oval": "tab:green"}
+    pr = 0.25
+    for k, (name, r) in enumerate(results_by_shape.items()):
+        colour = colours.get(name, f"C{k + 3}")
+        act = _active(r)[:, 0]
+        x = np.where(act, r.log["ctrl.force_x"][:, 0], np.nan)
+        y = np.where(act, r.log["ctrl.force_y"][:, 0], np.nan)
+        ax.plot(x, y, "-", color=colour, lw=1.8, label=f"{name}: trajectory")
+        people = _people(r)
+        obs = obstacle_xy
+        if obs is None and people is not None:
+            obs = (float(people["x"][0, 0, 0]), float(people["y"][0, 0, 0]))
+            pr = float(people.get("radius_m", pr))
+        lc = r.info.get("limit_cycle")
+        if obs is not None and lc and lc.get("enabled", True):
+            cx, cy = limit_cycle_curve(obs, oval_heading(r, obs), lc["b1"], lc["b2"], lc["nu"], lc["x_c"])
+            ax.plot(cx, cy, "--", color=colour, lw=1.2, label=f"{name}: limit cycle")
+    if obs is not None:
+        ax.add_patch(Circle(obs, pr, fc=PERSON_COLOUR, ec="k", alpha=0.5, zorder=5))
+        ax.plot(*obs, "k+", ms=8, zorder=6, label="obstacle")
+    ax.set_aspect("equal")
+    ax.set_xlabel("x [m]")
+    ax.set_ylabel("y [m]")
+    ax.grid(alpha=0.25)
+    ax.legend(fontsize=7, ncol=2, loc="lower left", framealpha=0.85)
+    ax.set_title(title or "walker past a point obstacle with the three limit cycles (Fig 9.11)", fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
+def plot_distance_histogram(samples: dict[str, Sequence[float]], *, contact_m: float | None = None,
+                            title: str | None = None, xlabel: str = "smallest distance to a person [m]") -> Figure:
+    """Overlaid histograms of ``samples`` (label -> values), with the contact distance."""
+    fig, ax = subplots(figsize=(7, 3.8))
+    vals = [np.asarray([v for v in s if v is not None and np.isfinite(v)], dtype=float) for s in samples.values()]
+    allv = np.concatenate(vals) if vals else np.zeros(0)
+    bins = np.linspace(0.0, max(float(allv.max()) if len(allv) else 1.0, 1.0), 31)
+    for (label, _), v in zip(samples.items(), vals, strict=True):
+        ax.hist(np.clip(v, bins[0], bins[-1]), bins=bins, histtype="step", lw=1.6, label=f"{label} (n = {len(v)})")
+    if contact_m is not None:
+        ax.axvline(contact_m, color="k", ls=":", lw=1.0)
+        ax.annotate("contact", (contact_m, 0.95), xycoords=("data", "axes fraction"), fontsize=7, ha="right",
+                    rotation=90, va="top")
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel("count")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7)
+    if title:
+        ax.set_title(title, fontsize=10)
+    fig.tight_layout()
+    return fig
+
+
 # ------------------------------------------------------------------ figures
 def plot_group(result: Result, *, instants: Sequence[float] | None = None, title: str | None = None,
                forces: str | Sequence[str] = "resultants", ax: Any = None) -> Figure:
@@ -228,7 +431,9 @@ def plot_group(result: Result, *, instants: Sequence[float] | None = None, title
                                         "shrinkB": 0})
         ax.annotate(f"t = {_times(result)[r]:.1f} s", (cx[r], cy[r]), xytext=(0, -14), textcoords="offset points",
                     fontsize=7, ha="center", color="teal")
+    people_handles = _draw_people(ax, result, instants)
     handles = [Line2D([], [], color=c, lw=2, label=ROLE_LABEL[role]) for role, c in ROLE_COLOUR.items()]
+    handles += people_handles
     handles += [Line2D([], [], color=WAYPOINT_COLOUR, marker="x", ls="none", mew=2, label="waypoints"),
                 Line2D([], [], color=CENTROID_COLOUR, marker="s", mec="k", ls=":", label="centroid")]
     handles += [Line2D([], [], color=c, lw=1.3, marker=">", label=n) for n, c in arrows.items()]
@@ -374,6 +579,8 @@ def animate_group(result: Result, path: str | FsPath, *, fps: int = 20, speed: f
     handles = [Patch(color=c, alpha=0.6, label=ROLE_LABEL[r]) for r, c in ROLE_COLOUR.items()]
     handles += [Line2D([], [], color=PER_COLOUR, label="F_per"), Line2D([], [], color=TOT_COLOUR, label="F_tot"),
                 Line2D([], [], color=CENTROID_COLOUR, marker="s", ls="none", mec="k", label="centroid")]
+    if _people(result) is not None:
+        handles.append(Line2D([], [], color=PERSON_COLOUR, marker="o", ls="none", label="people"))
     ax.legend(handles=handles, fontsize=6, loc="lower right", ncol=3, framealpha=0.8)
     fig.tight_layout()
     canvas.draw()
@@ -391,6 +598,50 @@ def animate_group(result: Result, path: str | FsPath, *, fps: int = 20, speed: f
     cen, = ax.plot([], [], "s", color=CENTROID_COLOUR, mec="k", ms=7, zorder=6, animated=True)
     clock = ax.text(0.01, 0.98, "", transform=ax.transAxes, va="top", fontsize=9, animated=True)
     moving = [*trails, *discs, *labels, *arrows.values(), cen, clock]
+    people = _people(result)
+    if people is not None:
+        # every group's people, flattened to columns
+        px, py = (np.asarray(people[k]).reshape(len(people[k]), -1) for k in ("x", "y"))
+        pvx, pvy = (np.asarray(people[k]).reshape(len(people[k]), -1) for k in ("vx", "vy"))
+        pr = float(people.get("radius_m", 0.25))
+        m = px.shape[1]
+        trail_rows = max(1, int(round(PERSON_TRAIL_S / max(float(t[1] - t[0]) if len(t) > 1 else 1.0, 1e-9))))
+        p_discs = [ax.add_patch(Circle((0.0, 0.0), pr, fc=PERSON_COLOUR, ec="k", alpha=0.55, zorder=4,
+                                       animated=True)) for _ in range(m)]
+        p_trails = [ax.plot([], [], "-", lw=0.7, color=PERSON_COLOUR, alpha=0.5, zorder=2, animated=True)[0]
+                    for _ in range(m)]
+        p_arrows = ax.quiver(np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(m), color=PERSON_COLOUR,
+                             angles="xy", scale_units="xy", scale=1.0, width=0.003, zorder=8, animated=True)
+        lc = result.info.get("limit_cycle")
+        draw_lc = bool(lc) and bool(lc.get("enabled", True))
+        p_curves = [ax.plot([], [], "--", lw=0.7, color=LC_COLOUR, alpha=0.6, zorder=3, animated=True)[0]
+                    for _ in range(m)] if draw_lc else []
+        moving = [*p_trails, *p_curves, *p_discs, p_arrows, *moving]
+
+        def people_frame(r: int) -> None:
+            rr = min(r, len(px) - 1)
+            x, y = px[rr], py[rr]
+            here = np.isfinite(x) & np.isfinite(y)
+            wx = np.where(act[r], fx[r], np.nan)
+            wy = np.where(act[r], fy[r], np.nan)
+            for j in range(m):
+                p_discs[j].set_visible(bool(here[j]))
+                if here[j]:
+                    p_discs[j].center = (float(x[j]), float(y[j]))
+                lo = max(0, rr - trail_rows)
+                p_trails[j].set_data(px[lo:rr + 1, j], py[lo:rr + 1, j])
+                if p_curves:
+                    show = bool(here[j]) and np.isfinite(wx).any() and \
+                        float(np.nanmin(np.hypot(wx - x[j], wy - y[j]))) < LC_DRAW_RANGE
+                    p_curves[j].set_visible(show)
+                    if show:
+                        p_curves[j].set_data(*limit_cycle_curve((x[j], y[j]), oval_heading(result, (x[j], y[j])),
+                                                                lc["b1"], lc["b2"], lc["nu"], lc["x_c"], n=41))
+            p_arrows.set_offsets(np.column_stack([np.where(here, x, 0.0), np.where(here, y, 0.0)]))
+            p_arrows.set_UVC(np.where(here, PERSON_ARROW_S * np.nan_to_num(pvx[rr]), 0.0),
+                             np.where(here, PERSON_ARROW_S * np.nan_to_num(pvy[rr]), 0.0))
+    else:
+        people_frame = None
 
     def vectors(prefix: str, r: int) -> tuple[np.ndarray, np.ndarray]:
         u = np.zeros(n)
@@ -419,6 +670,8 @@ def animate_group(result: Result, path: str | FsPath, *, fps: int = 20, speed: f
                 q.set_UVC(*vectors(name, r))
             cen.set_data([cx[r]], [cy[r]])
             clock.set_text(f"t = {t[r]:5.1f} s")
+            if people_frame is not None:
+                people_frame(r)
             canvas.restore_region(background)
             for artist in moving:
                 ax.draw_artist(artist)
