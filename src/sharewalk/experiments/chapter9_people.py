@@ -49,6 +49,7 @@ recording).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import os
 import time
@@ -285,7 +286,7 @@ def limit_cycle_shapes(runs: int, seed: int, controller: SocialForceParams | Non
     cm) and the distance to the obstacle then, the smallest distance after passing it and
     overall, the time to the goal."""
     base = limit_cycle or LimitCycleParams()
-    fields = {k: getattr(base, k) for k in base.__dataclass_fields__}
+    fields = dataclasses.asdict(base)
     results: dict[str, Result] = {}
     for shape in SHAPES:
         lc = LimitCycleParams(**{**fields, "shape": shape, "enabled": True})
@@ -452,7 +453,7 @@ def pedestrian_crossing(runs: int, seed: int, controller: SocialForceParams | No
     """§9.8.3 with scripted humans: the scenarios of :data:`SCENARIOS` (``only``: a subset),
     each a group of one batch, with the limit cycles on and off (module docstring)."""
     base = limit_cycle or LimitCycleParams()
-    fields = {k: getattr(base, k) for k in base.__dataclass_fields__}
+    fields = dataclasses.asdict(base)
     cal = _calibration(controller, forces, cohesion, users, group, duration)
     people = scenarios(lambda x: reach_time(cal, x))
     names = [k for k in SCENARIOS if only is None or k in only]
@@ -711,7 +712,7 @@ def pedestrian_replay(runs: int, seed: int, controller: SocialForceParams | None
     base = pedestrians_dir(opts)
     windows = max(int(runs), 1)
     lc_base = limit_cycle or LimitCycleParams()
-    fields = {k: getattr(lc_base, k) for k in lc_base.__dataclass_fields__}
+    fields = dataclasses.asdict(lc_base)
     rows: list[dict[str, Any]] = []
     results: dict[str, Result] = {}
     per_window: dict[str, list[dict[str, Any]]] = {}
