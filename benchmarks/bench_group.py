@@ -2,8 +2,8 @@
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/bench_group.py            # full run, about 1.5 min
-    .venv/bin/python benchmarks/bench_group.py --quick    # short runs, about 20 s
+    .venv/bin/python benchmarks/bench_group.py            # full run, about 2 min
+    .venv/bin/python benchmarks/bench_group.py --quick    # short runs, about 25 s
     .venv/bin/python benchmarks/bench_group.py --json     # table on stderr, one JSON object on stdout
     .venv/bin/python benchmarks/bench_group.py --check    # exit status 1 if a target is missed
 
@@ -62,6 +62,27 @@ The figures
     ``file.log`` at import, so it is imported in a temporary directory and the logging
     is restored. If it is not importable the rows are skipped with the reason.
 
+``crowd50x3``
+    one group of 3 cooperative walkers (1 m/s, open space: no obstacle field) crossing the
+    UCY ``univ`` recording (``/work/shared/data/pedestrians/ucy/univ/students003.txt``)
+    west to east, from ``(0.5, 7.0)`` to the waypoint ``(15.5, 7.0)``, among 50 replayed
+    pedestrians (``ReplayedPeople(load_recording(...), [30.0], max_people=50)``: the window
+    starts at 30 s, the busiest 20 s of the recording, 39-50 people present, 44 on
+    average), 25 s simulated (``--quick``: 8 s), ``log_every=1000``: real-time factor
+    (**target >= 100**) and the pedestrian metrics of the loop.
+``crowd50x3_default_log``
+    the same with the default logging (the people logged every step as well).
+``crowd_reactive50x3``
+    the same walkers and settings among 50 :class:`ReactivePeople` (the compiled kernel
+    ``group.reactive_step``) who react to them and to each other: two counterflows across
+    the walkers' route, 25 people walking north (from ``y`` in [-14, 5] m) and 25 south
+    (from ``y`` in [9, 28] m), ``x`` spread over 2-14 m, goals 34 m ahead (nobody leaves
+    during the run), speeds 0.8-1.4 m/s (seed 0): real-time factor.
+``experiment_pedestrian_replay``
+    the wall time of ``run_experiment("pedestrian-replay")`` at its default size, when that
+    experiment is registered (``sharewalk.experiments.EXPERIMENTS``; skipped with the reason
+    otherwise, and with ``--quick``).
+
 Timings depend on the machine and its load; compare runs made on the same machine.
 Another engineer may be optimizing the loop: the figures measure whatever the code does.
 """
@@ -97,6 +118,13 @@ GROUPS = 1000
 WAYPOINTS = [[9.8, 7.3], [9.8, 6.0], [9.8, 4.2], [6.5, 2.8], [3.8, 4.2], [3.8, 6.0], [3.8, 7.3], [1.2, 7.3]]
 POSE3 = np.array([[27.5, 7.3, np.pi], [28.5, 6.7, np.pi], [28.5, 7.9, np.pi]])
 GOAL100 = [60.0, 5.4]
+#: The crowd scenes: the UCY univ recording, the window start [s] (the busiest 20 s) and the walkers' crossing.
+UNIV = "/work/shared/data/pedestrians/ucy/univ/students003.txt"
+UNIV_T0 = 30.0
+CROWD_PEOPLE = 50
+TARGET_RTF_CROWD = 100.0
+POSE_CROSS = np.array([[0.5, 7.0, 0.0], [-0.5, 6.4, 0.0], [-0.5, 7.6, 0.0]])
+GOAL_CROSS = [15.5, 7.0]
 
 
 def lattice100() -> np.ndarray:
@@ -159,6 +187,92 @@ def time_controller(calls: int, warmup: int) -> dict[str, Any]:
     med = float(np.median(us))
     return {"batch": 3, "calls": calls, "median_us": med, "p90_us": float(np.percentile(us, 90)),
             "walker_steps_per_s": 3 / (med * 1e-6), "budget_fraction_of_7ms": med * 1e-6 / DT}
+
+
+# ---------------------------------------------------------------- walkers among people
+def reactive_crowd(people: int = CROWD_PEOPLE, seed: int = 0) -> Any:
+    """``people`` :class:`ReactivePeople` in two counterflows across the crossing route
+    (half north from ``y`` in [-14, 5] m, half south from [9, 28] m, goals 34 m ahead)."""
+    from sharewalk.group.people import ReactivePeople
+
+    rng = np.random.default_rng(seed)
+    north = people // 2
+    x = rng.permutation(np.linspace(2.0, 14.0, people))
+    y0 = np.concatenate([rng.uniform(-14.0, 5.0, north), rng.uniform(9.0, 28.0, people - north)])
+    heading = np.concatenate([np.ones(north), -np.ones(people - north)])
+    starts = np.column_stack([x, y0])
+    goals = np.column_stack([x, y0 + 34.0 * heading])
+    return ReactivePeople(starts, goals, rng.uniform(0.8, 1.4, people))
+
+
+def time_crowd(crowd: Any, settings: GroupSimSettings, repeats: int) -> dict[str, Any]:
+    """``time_sim`` of the crossing walkers among ``crowd``, with the pedestrian metrics."""
+    c = SocialForceController([GOAL_CROSS], 3)
+    u = GroupUsers(["cooperative"] * 3, 1.0)
+    simulate_group(c, u, POSE_CROSS, GroupSimSettings(duration=0.5, log_every=SPARSE_LOG), crowd=crowd)  # warm
+    walls = []
+    result = None
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        result = simulate_group(c, u, POSE_CROSS, settings, crowd=crowd)
+        walls.append(time.perf_counter() - t0)
+    assert result is not None
+    w = np.array(walls)
+    med = float(np.median(w))
+    steps = sim_steps(result)
+    people = result.info["people"]["x"]
+    present = np.isfinite(people).sum(axis=-1)
+    return {"batch": 3, "people_columns": int(crowd.size), "people_present_mean": float(present.mean()),
+            "people_present_max": int(present.max()), "repeats": repeats, "wall_median_s": med,
+            "wall_p90_s": float(np.percentile(w, 90)), "steps": steps, "simulated_s": steps * DT,
+            "real_time_factor": steps * DT / med, "step_us": med / steps * 1e6, "log_every": settings.log_every,
+            "pedestrian_encounters": int(result.metrics["pedestrian_encounters"]),
+            "pedestrian_collisions": int(result.metrics["pedestrian_collisions"]),
+            "min_pedestrian_distance_m": float(result.metrics["min_pedestrian_distance_m"])}
+
+
+def crowd_figures(quick: bool) -> dict[str, Any]:
+    """``crowd50x3``, ``crowd50x3_default_log``, ``crowd_reactive50x3``."""
+    duration = 8.0 if quick else 25.0
+    out: dict[str, Any] = {}
+    if os.path.isfile(UNIV):
+        from sharewalk.group.people import ReplayedPeople, load_recording
+
+        replay = ReplayedPeople(load_recording(UNIV), [UNIV_T0], max_people=CROWD_PEOPLE)
+        r = time_crowd(replay, GroupSimSettings(duration=duration, log_every=SPARSE_LOG), 2 if quick else 5)
+        r.update(window_start_s=UNIV_T0, target_real_time_factor=TARGET_RTF_CROWD,
+                 meets_target=r["real_time_factor"] >= TARGET_RTF_CROWD)
+        out["crowd50x3"] = r
+        out["crowd50x3_default_log"] = time_crowd(replay, GroupSimSettings(duration=duration), 1 if quick else 3)
+    else:
+        reason = f"the shared pedestrian data is missing ({UNIV})"
+        out["crowd50x3"] = out["crowd50x3_default_log"] = {"skipped": reason}
+    out["crowd_reactive50x3"] = time_crowd(reactive_crowd(), GroupSimSettings(duration=duration,
+                                                                              log_every=SPARSE_LOG),
+                                           2 if quick else 5)
+    return out
+
+
+def time_experiment(name: str, quick: bool) -> dict[str, Any]:
+    """The wall time of the experiment ``name`` at its default size, if it is registered."""
+    import importlib
+
+    import sharewalk.experiments as ex
+
+    try:  # registered by sharewalk.experiments, or by its own module where that is not imported yet
+        importlib.import_module("sharewalk.experiments.chapter9_people")
+    except ModuleNotFoundError:
+        pass
+    except Exception as exc:  # noqa: BLE001 - a module being written: a reason to skip
+        return {"skipped": f"sharewalk.experiments.chapter9_people does not import ({type(exc).__name__}: {exc})"}
+    if name not in ex.EXPERIMENTS:
+        return {"skipped": f"experiment {name!r} is not registered (sharewalk.experiments.EXPERIMENTS)"}
+    if quick:
+        return {"skipped": "--quick: not run (the full run times it at its default size)"}
+    t0 = time.perf_counter()
+    result = ex.run_experiment(name)
+    wall = time.perf_counter() - t0
+    return {"wall_s": wall, "runs": ex.EXPERIMENTS[name].default_runs, "rows": len(result.rows)}
 
 
 # ---------------------------------------------------------------- the peer: PySocialForce
@@ -266,6 +380,9 @@ def run(quick: bool) -> dict[str, Any]:
 
     out["controller_step_b3"] = time_controller(1000 if quick else 10_000, 100)
 
+    out.update(crowd_figures(quick))
+    out["experiment_pedestrian_replay"] = time_experiment("pedestrian-replay", quick)
+
     psf, reason = import_pysocialforce()
     if psf is None:
         out["peer_psf3"] = {"skipped": reason}
@@ -305,6 +422,20 @@ def table(r: dict[str, Any]) -> list[tuple[str, str, str, str]]:
          f">= {TARGET_WS_GROUPS / 1e6:.0f} M/s", yes[gg["meets_target"]]),
         ("controller_step_b3: median / p90", f"{cs['median_us']:.1f} / {cs['p90_us']:.1f} us", "", ""),
     ]
+    for key, label in (("crowd50x3", "crowd50x3 (replayed, log_every=1000)"),
+                       ("crowd50x3_default_log", "crowd50x3, default logging"),
+                       ("crowd_reactive50x3", "crowd_reactive50x3 (log_every=1000)")):
+        c = r[key]
+        if "skipped" in c:
+            rows.append((label, "skipped: " + c["skipped"], "", ""))
+            continue
+        target = f">= {c['target_real_time_factor']:.0f}x" if "target_real_time_factor" in c else ""
+        met = yes[c["meets_target"]] if "meets_target" in c else ""
+        rows.append((label + ": real-time factor", f"{c['real_time_factor']:.1f}x ({c['step_us']:.0f} us/step, "
+                     f"{c['people_present_mean']:.0f} people)", target, met))
+    e = r["experiment_pedestrian_replay"]
+    rows.append(("experiment pedestrian-replay: wall", "skipped: " + e["skipped"] if "skipped" in e
+                 else f"{e['wall_s']:.1f} s ({e['runs']} runs)", "", ""))
     for key, label in (("peer_psf3", "PySocialForce, 3 agents (department)"),
                        ("peer_psf100", "PySocialForce, 100 agents (open)")):
         p = r[key]

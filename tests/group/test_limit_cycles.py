@@ -66,7 +66,7 @@ def _force(walker, heading, per, person, velocity, route=(1.0, 0.0), **changes):
     b1, b2, nu, xc = p.curve()
     return limit_cycle_force(walker[0], walker[1], heading[0], heading[1], per[0], per[1], person[0], person[1],
                              velocity[0], velocity[1], route[0], route[1], b1, b2, nu, xc, p.f_max, p.f_min,
-                             p.feedback_gain, p.w1, p.w2, p.w3, p.v_bar, p.theta, p.alpha0)
+                             p.feedback_gain, p.w1, p.w2, p.w3, p.v_bar, p.theta, p.alpha0, p.edge_band)
 
 
 def test_force_is_the_rotated_field_with_the_magnitude_of_9_14():
@@ -110,7 +110,8 @@ def test_the_plain_form_is_the_same_function_on_arrays():
     args = [np.array([-1.5, -2.0]), np.array([0.4, -0.3]), np.ones(2), np.zeros(2), np.ones(2), np.zeros(2),
             np.zeros(2), np.zeros(2), np.array([0.0, 0.5]), np.array([1.0, 0.0]), np.ones(2), np.zeros(2)]
     b1, b2, nu, xc = LC.curve()
-    const = (b1, b2, nu, xc, LC.f_max, LC.f_min, LC.feedback_gain, LC.w1, LC.w2, LC.w3, LC.v_bar, LC.theta, LC.alpha0)
+    const = (b1, b2, nu, xc, LC.f_max, LC.f_min, LC.feedback_gain, LC.w1, LC.w2, LC.w3, LC.v_bar, LC.theta, LC.alpha0,
+             0.2)
     out = PLAIN["limit_cycle_force"](*args, *const)
     for i in range(2):
         one = limit_cycle_force(*(float(a[i]) for a in args), *const)

@@ -118,7 +118,8 @@ class SocialForceController:
                   "waypoint_radius": o.waypoint_radius, "goal_radius": o.goal_radius,
                   "lc_enabled": float(lc.enabled), "lc_b1": b1, "lc_b2": b2, "lc_nu": nu, "lc_x_c": x_c,
                   "lc_f_max": lc.f_max, "lc_f_min": lc.f_min, "lc_gain": lc.feedback_gain, "lc_w1": lc.w1,
-                  "lc_w2": lc.w2, "lc_w3": lc.w3, "lc_v_bar": lc.v_bar, "lc_theta": lc.theta, "lc_alpha0": lc.alpha0}
+                  "lc_w2": lc.w2, "lc_w3": lc.w3, "lc_v_bar": lc.v_bar, "lc_theta": lc.theta, "lc_alpha0": lc.alpha0,
+                  "lc_edge_band": lc.edge_band}
         #: The scalar parameters of the compiled step (:data:`~sharewalk.group.step.PARAMS`).
         self.prm = np.array([values[name] for name in PARAMS], dtype=float)
         self._field_arrays: tuple[Any, ...] = field_arrays(field)

@@ -24,7 +24,10 @@ The printed rototranslation subtracts ``[x_c, 0]``, which would put the person a
 followed here.
 
 The force (9.14): zero outside the curve (``rho < 0``), ``F_max - (F_max - F_min) rho``
-inside, along the field. The direction of rotation (9.19): ``sigma = sign(w1 f1 + w2 f2
+inside, along the field. Its jump from 0 to ``F_max`` on the curve turns the total force
+abruptly where a walker rides the edge of a moving oval (overtaking): ``band > 0``
+(``[limit_cycle] edge_band``, beyond the thesis, default 0) fades it in over ``-band <
+rho < 0`` instead (``F_max S((rho + band) / band)``). The direction of rotation (9.19): ``sigma = sign(w1 f1 + w2 f2
 + w3 f3)`` (a tie counts as +1) with ``f1 = h_+ . h_per``, ``f2 = h_+ . h``, ``f3 =
 -sign(h_+ . h_obs) f4 f5``. The penalty functions exist only as Fig 9.17 (slip 10); here
 ``f4 = S(|v_obs| / v_bar)`` and ``f5 = S(beta / Theta)`` with ``S(u) = 3u^2 - 2u^3`` on
@@ -97,8 +100,8 @@ def smoothstep(u: Any) -> Any:
 @jitable
 def limit_cycle_force(x: Any, y: Any, hx: Any, hy: Any, perx: Any, pery: Any, ox: Any, oy: Any, ovx: Any, ovy: Any,
                       rx: Any, ry: Any, b1: float, b2: float, nu: float, x_c: float, f_max: float, f_min: float,
-                      gain: float, w1: float, w2: float, w3: float, v_bar: float, theta: float, alpha0: float
-                      ) -> tuple[Any, Any, Any, Any]:
+                      gain: float, w1: float, w2: float, w3: float, v_bar: float, theta: float, alpha0: float,
+                      band: float) -> tuple[Any, Any, Any, Any]:
     """``(F_lc_x, F_lc_y, sigma, rho)`` on a walker at ``(x, y)`` heading ``(hx, hy)``,
     with the permanent force's heading ``(perx, pery)``, from a person at ``(ox, oy)``
     moving at ``(ovx, ovy)``, the route's direction at the waypoint closest to the person
@@ -147,7 +150,9 @@ def limit_cycle_force(x: Any, y: Any, hx: Any, hy: Any, perx: Any, pery: Any, ox
     d1 = -sigma * eps * x2 * e + gain * (x1 - x_c) * rho
     d2 = sigma * (xb / (eps * e) + x2 * x2 * e * nu * eps / 2.0) + gain * x2 * rho
     norm = np.sqrt(d1 * d1 + d2 * d2) + TINY
-    mag = (rho >= 0.0) * (f_max - (f_max - f_min) * rho) / norm
+    inside = rho >= 0.0
+    u = np.minimum(np.maximum((rho + band) / (band + TINY), 0.0), 1.0)
+    mag = (inside * (f_max - (f_max - f_min) * rho) + (1.0 - inside) * f_max * u * u * (3.0 - 2.0 * u)) / norm
     # back to the map's frame
     fx = mag * (ux * d1 - uy * d2)
     fy = mag * (uy * d1 + ux * d2)

@@ -180,6 +180,9 @@ class LimitCycleParams:
                          doc="the limit cycle's force on its curve", ge=0.0, le=1e3)
     f_min: float = param(1.0, unit="", symbol="F_min", source="(9.14); chosen", doc="its force at the centre",
                          ge=0.0, le=1e3)
+    edge_band: float = param(0.0, unit="", symbol="", source="beyond the thesis (0: (9.14) as printed)",
+                             doc="a band of rho just outside the curve, -edge_band < rho < 0, where the force "
+                                 "fades in smoothly from 0 to F_max instead of jumping there", ge=0.0, le=1.0)
     feedback_gain: float = param(1.0, unit="", symbol="alpha", source="(9.13) (1 in (9.18))",
                                  doc="weight of the feedback towards the curve against the rotation", gt=0.0, le=100.0)
     w1: float = param(1.0, unit="", symbol="w_1", source="(9.19); chosen", doc="weight of going round on the "

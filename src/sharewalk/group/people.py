@@ -35,7 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .._params import param, validate
 from ..errors import InputError
-from ..kernels import kernel
+from ..kernels import kernel, prange
 from .params import ForceParams
 
 FloatArray = NDArray[np.float64]
@@ -754,6 +754,171 @@ def _pair_push(px: FloatArray, py: FloatArray, ex: FloatArray, ey: FloatArray, o
     return fx, fy
 
 
+def _heading(gx: FloatArray, gy: FloatArray, x: FloatArray,
+             y: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The unit vector from ``(x, y)`` to the goals ``(gx, gy)`` (zero at the goal) and the distance."""
+    dx, dy = gx[None, :] - x, gy[None, :] - y
+    d = np.hypot(dx, dy)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        inv = np.where(d > 0.0, 1.0 / np.where(d > 0.0, d, 1.0), 0.0)
+    return dx * inv, dy * inv, d
+
+
+def reactive_step_reference(x: FloatArray, y: FloatArray, vx: FloatArray, vy: FloatArray,
+                            present: NDArray[np.bool_], gx: FloatArray, gy: FloatArray, speeds: FloatArray,
+                            wx: FloatArray, wy: FloatArray, tau: float, force_gain: float, keep_right: float,
+                            max_speed_factor: float, goal_radius: float, u0: float, r: float,
+                            dt: float) -> FloatArray:
+    """One step of :class:`ReactivePeople` for ``(G, P)`` people (``present``) and the
+    ``(G, W)`` walkers ``wx, wy`` (NaN rows ignored): ``(5, G, P)`` rows ``x, y, vx, vy``
+    after the step (who is gone keeps their position, velocity 0) and ``stay`` (1.0 for
+    who is still there, 0.0 for who was gone or reached the goal)."""
+    groups, size = x.shape
+    on = present
+    ex, ey, _ = _heading(gx, gy, x, y)
+    ax = (speeds * ex - vx) / tau
+    ay = (speeds * ey - vy) / tau
+    wxx, wyy = wx[:, None, :], wy[:, None, :]
+    walker_ok = np.isfinite(wxx) & np.isfinite(wyy)
+    hx, hy = _pair_push(x, y, ex, ey, wxx, wyy, np.broadcast_to(walker_ok, (groups, size, wx.shape[1])),
+                        u0, r, keep_right)
+    others = on[:, None, :] & ~np.eye(size, dtype=bool)[None]
+    qx, qy = _pair_push(x, y, ex, ey, x[:, None, :], y[:, None, :], others, u0, r, keep_right)
+    ax = ax + force_gain * (hx + qx)
+    ay = ay + force_gain * (hy + qy)
+    nvx = vx + ax * dt
+    nvy = vy + ay * dt
+    vmax = max_speed_factor * speeds
+    speed = np.hypot(nvx, nvy)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        scale = np.where(speed > vmax, vmax / np.where(speed > 0, speed, 1.0), 1.0)
+    nvx, nvy = nvx * scale, nvy * scale
+    nx, ny = x + nvx * dt, y + nvy * dt
+    _, _, dgoal = _heading(gx, gy, nx, ny)
+    stay = on & (dgoal > goal_radius)
+    return np.stack([np.where(on, nx, x), np.where(on, ny, y), np.where(on, nvx, 0.0), np.where(on, nvy, 0.0),
+                     stay.astype(np.float64)])
+
+
+def _reactive_example() -> tuple[object, ...]:
+    """Three groups of 9 people and 3 walkers: people absent from the start, one who
+    reaches the goal this step, two at the same spot, one too fast (the speed limit), one
+    standing at their goal; walkers close to people, and walker rows of NaN (absent)."""
+    rng = np.random.default_rng(11)
+    g_n, p_n, w_n = 3, 9, 3
+    x = rng.uniform(-3.0, 3.0, (g_n, p_n))
+    y = rng.uniform(-3.0, 3.0, (g_n, p_n))
+    gx, gy = rng.uniform(-6.0, 6.0, p_n), rng.uniform(-6.0, 6.0, p_n)
+    speeds = rng.uniform(0.6, 1.5, p_n)
+    speeds[5] = 0.0
+    vx, vy = rng.normal(0.0, 1.0, (g_n, p_n)), rng.normal(0.0, 1.0, (g_n, p_n))
+    x[:, 1], y[:, 1] = gx[1] - 0.52, gy[1]  # leaves: reaches the goal (radius 0.5) this step
+    vx[:, 1], vy[:, 1] = 1.2, 0.0
+    x[:, 3], y[:, 3] = x[:, 2], y[:, 2]  # two at one spot (no push between them)
+    vx[:, 4], vy[:, 4] = 9.0, -4.0  # over the speed limit
+    x[:, 5], y[:, 5] = gx[5], gy[5]  # at the goal, speed 0
+    present = np.ones((g_n, p_n), dtype=bool)
+    present[0, 6] = present[2, 0] = present[1, 2] = False
+    wx = x[:, :w_n] + rng.normal(0.0, 0.4, (g_n, w_n))
+    wy = y[:, :w_n] + rng.normal(0.0, 0.4, (g_n, w_n))
+    wx[1, 0] = wy[1, 0] = np.nan  # an absent walker
+    wx[2, 2] = np.nan
+    wx[0, 1], wy[0, 1] = x[0, 7], y[0, 7]  # a walker on a person (d = 0)
+    return (x, y, vx, vy, present, gx, gy, speeds, np.ascontiguousarray(wx), np.ascontiguousarray(wy),
+            0.5, 1.0, 0.5, 1.3, 0.5, 8.4, 0.3, 0.1)
+
+
+@kernel("group.reactive_step", reactive_step_reference, example=_reactive_example, parallel=True)
+def reactive_step(x: FloatArray, y: FloatArray, vx: FloatArray, vy: FloatArray, present: NDArray[np.bool_],
+                  gx: FloatArray, gy: FloatArray, speeds: FloatArray, wx: FloatArray, wy: FloatArray, tau: float,
+                  force_gain: float, keep_right: float, max_speed_factor: float, goal_radius: float, u0: float,
+                  r: float, dt: float) -> FloatArray:
+    g_n, p_n = x.shape
+    w_n = wx.shape[1]
+    out = np.empty((5, g_n, p_n))
+    k0 = u0 / r
+    inv_r = 1.0 / r
+    for g in prange(g_n):
+        ex = np.zeros(p_n)
+        ey = np.zeros(p_n)
+        fx = np.zeros(p_n)
+        fy = np.zeros(p_n)
+        side = np.zeros(p_n)
+        for i in range(p_n):
+            dxg = gx[i] - x[g, i]
+            dyg = gy[i] - y[g, i]
+            d = math.hypot(dxg, dyg)
+            if d > 0.0:
+                ex[i] = dxg * (1.0 / d)
+                ey[i] = dyg * (1.0 / d)
+        for i in range(p_n):
+            if not present[g, i]:
+                continue
+            xi = x[g, i]
+            yi = y[g, i]
+            exi = ex[i]
+            eyi = ey[i]
+            for k in range(w_n):  # the walkers push the people (not the other way round)
+                ox = wx[g, k]
+                oy = wy[g, k]
+                if not (math.isfinite(ox) and math.isfinite(oy)):
+                    continue
+                dx = xi - ox
+                dy = yi - oy
+                d = math.sqrt(dx * dx + dy * dy)
+                if not d > 0.0:
+                    continue
+                mag = k0 * math.exp(-d * inv_r)
+                inv = 1.0 / d
+                m = mag * inv
+                fx[i] += m * dx
+                fy[i] += m * dy
+                side[i] += keep_right * mag * max(0.0, -(dx * exi + dy * eyi) * inv)
+            for j in range(i + 1, p_n):  # each pair once: the same distance both ways
+                if not present[g, j]:
+                    continue
+                dx = xi - x[g, j]
+                dy = yi - y[g, j]
+                d = math.sqrt(dx * dx + dy * dy)
+                if not d > 0.0:
+                    continue
+                mag = k0 * math.exp(-d * inv_r)
+                inv = 1.0 / d
+                m = mag * inv
+                fx[i] += m * dx
+                fy[i] += m * dy
+                fx[j] -= m * dx
+                fy[j] -= m * dy
+                side[i] += keep_right * mag * max(0.0, -(dx * exi + dy * eyi) * inv)
+                side[j] += keep_right * mag * max(0.0, (dx * ex[j] + dy * ey[j]) * inv)
+        for i in range(p_n):
+            if not present[g, i]:
+                out[0, g, i] = x[g, i]
+                out[1, g, i] = y[g, i]
+                out[2, g, i] = 0.0
+                out[3, g, i] = 0.0
+                out[4, g, i] = 0.0
+                continue
+            ax = (speeds[i] * ex[i] - vx[g, i]) / tau + force_gain * (fx[i] + side[i] * ey[i])
+            ay = (speeds[i] * ey[i] - vy[g, i]) / tau + force_gain * (fy[i] - side[i] * ex[i])
+            nvx = vx[g, i] + ax * dt
+            nvy = vy[g, i] + ay * dt
+            vmax = max_speed_factor * speeds[i]
+            speed = math.hypot(nvx, nvy)
+            if speed > vmax:
+                scale = vmax / speed
+                nvx *= scale
+                nvy *= scale
+            nx = x[g, i] + nvx * dt
+            ny = y[g, i] + nvy * dt
+            out[0, g, i] = nx
+            out[1, g, i] = ny
+            out[2, g, i] = nvx
+            out[3, g, i] = nvy
+            out[4, g, i] = 1.0 if math.hypot(gx[i] - nx, gy[i] - ny) > goal_radius else 0.0
+    return out
+
+
 class ReactivePeople:
     """People walking from ``starts`` to ``goals`` (``(P, 2)`` [m]) at ``speeds`` (``(P,)``
     [m/s]) who react to the walkers of their own group and to each other: each
@@ -762,7 +927,9 @@ class ReactivePeople:
     (``forces``: :class:`ForceParams` ``u0_h``, ``r_h``; ``d`` between centres), plus a
     step to the right for someone ahead (:class:`ReactiveParams`). They start at their
     desired velocity; who reaches the goal (within ``goal_radius``) leaves (NaN). The
-    same people for every group, vectorized over ``(G, P)``; semi-implicit Euler."""
+    same people for every group; semi-implicit Euler. A step is one compiled kernel
+    (``group.reactive_step``, a loop over the groups and the pairs of people; numpy
+    reference :func:`reactive_step_reference`)."""
 
     def __init__(self, starts: ArrayLike, goals: ArrayLike, speeds: ArrayLike, *, forces: ForceParams | None = None,
                  params: ReactiveParams | None = None) -> None:
@@ -777,19 +944,13 @@ class ReactivePeople:
         self.forces = forces or ForceParams()
         self.params = params or ReactiveParams()
         self.size = len(s)
-
-    def _heading(self, x: FloatArray, y: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        dx, dy = self.goals[None, :, 0] - x, self.goals[None, :, 1] - y
-        d = np.hypot(dx, dy)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            inv = np.where(d > 0.0, 1.0 / np.where(d > 0.0, d, 1.0), 0.0)
-        return dx * inv, dy * inv, d
+        self._gx, self._gy = np.ascontiguousarray(g[:, 0]), np.ascontiguousarray(g[:, 1])
 
     def init(self, groups: int) -> ReactiveState:
         g = _groups(groups)
         x = np.tile(self.starts[:, 0], (g, 1))
         y = np.tile(self.starts[:, 1], (g, 1))
-        ex, ey, d = self._heading(x, y)
+        ex, ey, d = _heading(self._gx, self._gy, x, y)
         return ReactiveState(x, y, self.speeds * ex, self.speeds * ey, d > self.params.goal_radius, 0.0)
 
     def step(self, state: ReactiveState, t: float, dt: float, walkers_xy: FloatArray,
@@ -799,36 +960,15 @@ class ReactivePeople:
         w = np.asarray(walkers_xy, dtype=float).reshape(-1, 2)
         if group_size < 0 or len(w) != groups * group_size:
             raise ValueError(f"walkers_xy: expected {groups} x {group_size} rows, got {len(w)}")
-        wx = w[:, 0].reshape(groups, group_size)[:, None, :]
-        wy = w[:, 1].reshape(groups, group_size)[:, None, :]
-        on = state.present
-        x, y = state.x, state.y
-        ex, ey, _ = self._heading(x, y)
-        ax = (self.speeds * ex - state.vx) / p.tau_s
-        ay = (self.speeds * ey - state.vy) / p.tau_s
-        walker_ok = np.isfinite(wx) & np.isfinite(wy)
-        hx, hy = _pair_push(x, y, ex, ey, wx, wy, np.broadcast_to(walker_ok, (groups, self.size, group_size)),
-                            f.u0_h, f.r_h, p.keep_right)
-        others = on[:, None, :] & ~np.eye(self.size, dtype=bool)[None]
-        ox, oy, = x[:, None, :], y[:, None, :]
-        qx, qy = _pair_push(x, y, ex, ey, ox, oy, others, f.u0_h, f.r_h, p.keep_right)
-        ax = ax + p.force_gain * (hx + qx)
-        ay = ay + p.force_gain * (hy + qy)
-        vx = state.vx + ax * dt
-        vy = state.vy + ay * dt
-        vmax = p.max_speed_factor * self.speeds
-        speed = np.hypot(vx, vy)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            scale = np.where(speed > vmax, vmax / np.where(speed > 0, speed, 1.0), 1.0)
-        vx, vy = vx * scale, vy * scale
-        nx, ny = x + vx * dt, y + vy * dt
-        _, _, dgoal = self._heading(nx, ny)
-        stay = on & (dgoal > p.goal_radius)
-        # who is gone keeps their last state (observe shows NaN)
-        return ReactiveState(np.where(on, nx, x), np.where(on, ny, y), np.where(on, vx, 0.0),
-                             np.where(on, vy, 0.0), stay, float(t) + float(dt))
+        wx = np.ascontiguousarray(w[:, 0]).reshape(groups, group_size)
+        wy = np.ascontiguousarray(w[:, 1]).reshape(groups, group_size)
+        out = reactive_step(state.x, state.y, state.vx, state.vy, state.present, self._gx, self._gy, self.speeds,
+                            wx, wy, float(p.tau_s), float(p.force_gain), float(p.keep_right),
+                            float(p.max_speed_factor), float(p.goal_radius), float(f.u0_h), float(f.r_h), float(dt))
+        return ReactiveState(out[0], out[1], out[2], out[3], out[4] > 0.5, float(t) + float(dt))
 
     def observe(self, state: ReactiveState) -> FloatArray:
-        out = np.stack([state.x, state.y, state.vx, state.vy], axis=-1)
+        out = np.empty(state.x.shape + (4,))
+        out[..., 0], out[..., 1], out[..., 2], out[..., 3] = state.x, state.y, state.vx, state.vy
         out[~state.present] = np.nan
         return out

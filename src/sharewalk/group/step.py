@@ -32,7 +32,7 @@ IntArray = NDArray[np.int64]
 PARAMS = ("footprint_offset", "kappa_a", "u0_obs", "r_obs", "obstacle_range", "vortex", "u0_h", "r_h", "d1", "d2",
           "f_max", "cos_theta1", "cos_theta2", "kappa", "alpha", "kappa_b", "force_min", "waypoint_radius",
           "goal_radius", "lc_enabled", "lc_b1", "lc_b2", "lc_nu", "lc_x_c", "lc_f_max", "lc_f_min", "lc_gain", "lc_w1",
-          "lc_w2", "lc_w3", "lc_v_bar", "lc_theta", "lc_alpha0")
+          "lc_w2", "lc_w3", "lc_v_bar", "lc_theta", "lc_alpha0", "lc_edge_band")
 #: The rows of the step's output, in order.
 ROWS = ("q", "lm", "mode", "waypoint", "arrived", "present", "cx", "cy", "omega", "brake", "a_robot", "authority",
         "heading_ref", "e_theta", "F_a_x", "F_a_y", "F_obs_x", "F_obs_y", "F_vortex_x", "F_vortex_y", "F_h_x",
@@ -185,7 +185,7 @@ def _people_forces(px: FloatArray, py: FloatArray, hx: FloatArray, hy: FloatArra
 
 #: The limit cycle's constants in ``prm``, in :func:`~.limit_cycles.limit_cycle_force`'s order.
 _LC = ("lc_b1", "lc_b2", "lc_nu", "lc_x_c", "lc_f_max", "lc_f_min", "lc_gain", "lc_w1", "lc_w2", "lc_w3", "lc_v_bar",
-       "lc_theta", "lc_alpha0")
+       "lc_theta", "lc_alpha0", "lc_edge_band")
 
 
 def _example() -> tuple[Any, ...]:
@@ -204,7 +204,7 @@ def _example() -> tuple[Any, ...]:
     waypoints = np.array([[1.8, 2.2], [5.0, 3.0]])
     prm = np.array([0.2, 1.0, 3.13, 0.2, 1.5, 1.0, 8.4, 0.3, 0.5, 2.0, 1.5, math.cos(0.09), math.cos(0.17), 1.0,
                     0.25, 2.0, 0.2, 1.0, 0.5,
-                    1.0, 2.5, 1.5, 0.5, -0.8, 2.0, 1.0, 1.0, 1.0, 1.0, 3.0, 0.3, 0.52, 0.17])
+                    1.0, 2.5, 1.5, 0.5, -0.8, 2.0, 1.0, 1.0, 1.0, 1.0, 3.0, 0.3, 0.52, 0.17, 0.3])
     people = np.array([[[0.5, 1.2, 1.0, 0.2], [2.6, 1.9, 0.0, 0.0], [np.nan, np.nan, np.nan, np.nan]],
                        [[1.0, 2.8, -0.3, -1.2], [3.5, 2.5, 0.1, 0.05], [2.2, 2.9, 0.9, 0.0]]])
     return (x, y, theta, v, q, wp, arrived, np.zeros(6), np.zeros(6), waypoints, *field._arrays, 3, True, prm, people,
@@ -374,7 +374,7 @@ def social_force_step(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatA
                         ry = gy / gn
                     lx, ly, _, _ = limit_cycle_force(px, py, hx, hy, hpx, hpy, ox, oy, ovx, ovy, rx, ry, prm[20],
                                                      prm[21], prm[22], prm[23], prm[24], prm[25], prm[26], prm[27],
-                                                     prm[28], prm[29], prm[30], prm[31], prm[32])
+                                                     prm[28], prm[29], prm[30], prm[31], prm[32], prm[33])
                     flx += lx
                     fly += ly
             totx = perx + fcx + fhx + fpx + flx
