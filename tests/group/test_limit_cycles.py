@@ -116,3 +116,27 @@ def test_the_plain_form_is_the_same_function_on_arrays():
     for i in range(2):
         one = limit_cycle_force(*(float(a[i]) for a in args), *const)
         np.testing.assert_allclose([o[i] for o in out], one, rtol=1e-12)
+
+
+@pytest.mark.slow
+def test_the_compiled_step_among_people_equals_its_numpy_reference():
+    """The compiled step skips the people beyond the limit cycle's reach: the same forces
+    as the reference, which computes every pair."""
+    from sharewalk import kernels
+    from sharewalk.contract import Observation
+    from sharewalk.group.controller import SocialForceController
+
+    rng = np.random.default_rng(4)
+    people = np.concatenate([rng.uniform(-8, 8, (2, 20, 2)), rng.uniform(-1.4, 1.4, (2, 20, 2))], axis=2)
+    people[1, 5:8] = np.nan
+    obs = Observation(0.0, rng.uniform(-3, 3, 6), rng.uniform(-3, 3, 6), rng.uniform(-3, 3, 6),
+                      rng.uniform(0, 1.2, 6), np.zeros(6), people=people)
+    for band in (0.0, 0.3):
+        c = SocialForceController([[10.0, 0.0], [12.0, 4.0]], 3, limit_cycle=LimitCycleParams(edge_band=band))
+        out = {}
+        for backend in ("numpy", "numba"):
+            with kernels.use(backend):
+                _, cmd = c.step(c.init(6, obs), obs, 0.007)
+                out[backend] = np.array([cmd.signals[k] for k in ("F_lc_x", "F_lc_y", "F_p_x", "F_tot_y")])
+        assert np.abs(out["numpy"]).max() > 0.1
+        np.testing.assert_allclose(out["numba"], out["numpy"], rtol=0, atol=1e-12)

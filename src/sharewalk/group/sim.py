@@ -231,6 +231,7 @@ def simulate_group(controller: GroupController, users: GroupUsers, pose: ArrayLi
         pairs[1:] = np.nan
     people_log = None if crowd is None else np.full((steps // every + 1, groups, people.shape[1], 4), np.nan)
     person_radius = settings.person_radius
+    walkers_xy = np.empty((b, 2))  # where the walkers are, for the people who react to them
     everyone = True  # every walker active: the observation is the state itself
     stop_on_collision = settings.stop_on_collision
     cues = controller.cues
@@ -255,10 +256,11 @@ def simulate_group(controller: GroupController, users: GroupUsers, pose: ArrayLi
         intent = users.step(obs, {name: actuators[name] for name in cues})
         new, motion = walker.step(state, intent, cmd, dt)
         if crowd is not None:
-            _encounters(pairs, sig["force_x"], sig["force_y"], active, people, n, t)
+            pairs = encounters(pairs, sig["force_x"], sig["force_y"], active_f, people, n, t)
             if k % every == 0 and log.n < len(people_log):
                 people_log[log.n] = people
-            people_state = crowd.step(people_state, t, dt, np.column_stack([sig["force_x"], sig["force_y"]]), n)
+            walkers_xy[:, 0], walkers_xy[:, 1] = sig["force_x"], sig["force_y"]
+            people_state = crowd.step(people_state, t, dt, walkers_xy, n)
             people = crowd.observe(people_state)
         if k % every == 0:
             # tracked locally between logged rows a step apart, searched globally otherwise
@@ -351,21 +353,58 @@ ENCOUNTER_M = 3.0
 MOVING_MPS = 0.2
 
 
-def _encounters(pairs: FloatArray, fx: FloatArray, fy: FloatArray, active: NDArray[np.bool_], people: FloatArray,
-                n: int, t: float) -> None:
-    """Per walker and person: the closest approach so far, and on which side of the
-    person's motion the walker was then (1: behind, ``(p_walker - p_person) . v_person <
-    0``; 0: in front; NaN: the person was not walking, slower than :data:`MOVING_MPS`)."""
+def encounters_reference(pairs: FloatArray, fx: FloatArray, fy: FloatArray, active: FloatArray, people: FloatArray,
+                         n: int, t: float) -> FloatArray:
+    """``pairs`` (rows: distance, side, time; (3, B, P)) updated with one step: per walker
+    and person, the closest approach so far and on which side of the person's motion the
+    walker was then (1: behind, ``(p_walker - p_person) . v_person < 0``; 0: in front;
+    NaN: the person was not walking, slower than :data:`MOVING_MPS`)."""
+    out = pairs.copy()
     crowd = np.repeat(people, n, axis=0)
     dx, dy = fx[:, None] - crowd[..., 0], fy[:, None] - crowd[..., 1]
-    d = np.where(active[:, None], np.hypot(dx, dy), np.nan)
+    d = np.where(active[:, None] > 0.5, np.hypot(dx, dy), np.nan)
     closer = d < pairs[0]
-    if closer.any():
-        moving = np.hypot(crowd[..., 2], crowd[..., 3]) >= MOVING_MPS
-        behind = np.where(moving, (dx * crowd[..., 2] + dy * crowd[..., 3]) < 0.0, np.nan)
-        pairs[0] = np.where(closer, d, pairs[0])
-        pairs[1] = np.where(closer, behind, pairs[1])
-        pairs[2] = np.where(closer, t, pairs[2])
+    moving = np.hypot(crowd[..., 2], crowd[..., 3]) >= MOVING_MPS
+    behind = np.where(moving, ((dx * crowd[..., 2] + dy * crowd[..., 3]) < 0.0).astype(float), np.nan)
+    out[0] = np.where(closer, d, pairs[0])
+    out[1] = np.where(closer, behind, pairs[1])
+    out[2] = np.where(closer, t, pairs[2])
+    return out
+
+
+def _encounters_example() -> tuple[object, ...]:
+    pairs = np.full((3, 4, 2), np.inf)
+    pairs[1:] = np.nan
+    pairs[0, 1, 0] = 0.5
+    people = np.array([[[1.0, 0.0, 1.0, 0.0], [0.0, 2.0, 0.0, 0.1]],
+                       [[np.nan, np.nan, np.nan, np.nan], [3.0, 3.0, -1.0, -1.0]]])
+    return (pairs, np.array([0.0, 1.5, 2.0, 3.5]), np.array([0.0, 0.2, 1.0, 2.0]), np.array([1.0, 1.0, 0.0, 1.0]),
+            people, 2, 0.7)
+
+
+@kernel("group.encounters", encounters_reference, example=_encounters_example)
+def encounters(pairs: FloatArray, fx: FloatArray, fy: FloatArray, active: FloatArray, people: FloatArray, n: int,
+               t: float) -> FloatArray:
+    out = pairs.copy()
+    b = len(fx)
+    for i in range(b):
+        if not active[i] > 0.5:
+            continue
+        g = i // n
+        for p in range(people.shape[1]):
+            dx = fx[i] - people[g, p, 0]
+            dy = fy[i] - people[g, p, 1]
+            d = math.hypot(dx, dy)
+            if d < pairs[0, i, p]:
+                vx = people[g, p, 2]
+                vy = people[g, p, 3]
+                out[0, i, p] = d
+                if math.hypot(vx, vy) >= MOVING_MPS:
+                    out[1, i, p] = 1.0 if dx * vx + dy * vy < 0.0 else 0.0
+                else:
+                    out[1, i, p] = math.nan
+                out[2, i, p] = t
+    return out
 
 
 def pedestrian_metrics(pairs: FloatArray, contact_m: float) -> dict[str, Any]:

@@ -222,6 +222,10 @@ def social_force_step(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatA
     out = np.zeros((37, b))
     lc_on = prm[19] > 0.5
     npeople = people.shape[1]
+    # no limit-cycle force beyond the curve rho = -edge_band: a disc around the person that
+    # holds it (the oval's half-length plus |x_c| along, its widest half-width across)
+    grow = math.sqrt(1.0 + prm[33])
+    lc_reach = math.hypot(prm[20] * grow + abs(prm[23]), prm[21] * grow * math.exp(0.5 * prm[22] * prm[20] * grow))
     off, kappa_a, u0_obs, r_obs, rng = prm[0], prm[1], prm[2], prm[3], prm[4]
     vortex = prm[5] > 0.5
     u0_h, r_h, d1, d2, f_max = prm[6], prm[7], prm[8], prm[9], prm[10]
@@ -355,7 +359,7 @@ def social_force_step(x: FloatArray, y: FloatArray, theta: FloatArray, v: FloatA
                     kk = u0_h / r_h * math.exp(-d / r_h) / d
                     fpx += kk * ex
                     fpy += kk * ey
-                if lc_on:
+                if lc_on and d <= lc_reach:
                     if last > 0:
                         best = 0
                         bd = math.inf
