@@ -108,3 +108,17 @@ model = "drift"
 strategy = "path_following"
 {localization}
 """
+
+
+def pedestrian_data():
+    """The shared pedestrian recordings (not committed): ``$SHAREWALK_PEDESTRIANS``, else
+    ``../shared/data/pedestrians`` beside the checkout, else ``/work/shared/data/pedestrians``
+    (a clone elsewhere, as CI's, still finds them); the first that exists, else the last."""
+    import os
+    from pathlib import Path
+
+    candidates = [os.environ.get("SHAREWALK_PEDESTRIANS", ""),
+                  str(Path(__file__).resolve().parents[2] / "shared/data/pedestrians"),
+                  "/work/shared/data/pedestrians"]
+    found = [Path(c) for c in candidates if c and Path(c).is_dir()]
+    return found[0] if found else Path(candidates[-1])

@@ -166,8 +166,10 @@ def test_the_user_is_never_pulled(bias, sigma, speed, q1, gap, alpha, t_r, omega
     p = PassivityParams(theta_q1=D(q1), theta_q2=D(q1 + gap), alpha=alpha, robot_window=t_r,
                         omega_threshold=omega_thr)
     r = _run(p, DriftSteering(sigma=sigma, bias=bias), ConstantSpeed(mean=speed), duration=8.0, seed=seed)
-    assert r.metrics["max_wheel_speed_ratio"] <= 1.0 + 1e-9
+    ratio = r.metrics["max_wheel_speed_ratio"]
     w = r.walker(0)
+    assert (ratio is None) == (not np.any(w["authority"] > 0.5))  # None: the robot never drove
+    assert ratio is None or ratio <= 1.0 + 1e-9
     assert np.all(w["v"] >= -1e-12)
     assert np.all(np.isfinite(w["ref_right"])) and np.all(np.isfinite(w["ref_left"]))
     robot = w["authority"] > 0.5

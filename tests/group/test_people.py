@@ -2,11 +2,11 @@
 reactive people (:mod:`sharewalk.group.people`)."""
 
 import math
-from pathlib import Path
 
 import numpy as np
 import pytest
 
+from helpers import pedestrian_data
 from sharewalk import kernels
 from sharewalk.errors import InputError
 from sharewalk.group.people import (
@@ -21,7 +21,7 @@ from sharewalk.group.people import (
     replay_observe,
 )
 
-DATA = Path(__file__).resolve().parents[3] / "shared/data/pedestrians"
+DATA = pedestrian_data()
 needs_data = pytest.mark.skipif(not DATA.is_dir(), reason=f"the shared pedestrian data is missing ({DATA})")
 
 # README of the shared data: rows, pedestrians, span [s], x range, y range, median speed
