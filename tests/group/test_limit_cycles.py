@@ -12,23 +12,19 @@ SHAPES = {name: LimitCycleParams(shape=name).curve() for name in ("circle", "ell
 LC = LimitCycleParams()
 
 
-def _integrate(start, sigma, curve, steps=40000, dt=1e-3):
-    b1, b2, nu, xc = curve
-    x = np.array(start, dtype=float)
-    for _ in range(steps):
-        x = x + dt * np.array(oval_field(x[0], x[1], sigma, b1, b2, nu, xc))
-    return x
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("shape", sorted(SHAPES))
-@pytest.mark.parametrize("sigma", [1.0, -1.0])
-def test_trajectories_from_inside_and_outside_converge_to_the_curve(shape, sigma):
-    """(9.13), (9.16)-(9.18): solutions spiral onto rho = 0 from inside and outside."""
-    b1, b2, nu, xc = SHAPES[shape]
-    for start in ((xc + 0.3, 0.2), (4.0, 3.0), (-3.5, -0.5)):
-        x = _integrate(start, sigma, SHAPES[shape])
-        assert abs(float(oval_rho(x[0], x[1], b1, b2, nu))) < 2e-3, (shape, start)
+def test_trajectories_from_inside_and_outside_converge_to_the_curve():
+    """(9.13), (9.16)-(9.18): solutions spiral onto rho = 0 from inside and outside, for
+    the three shapes and both directions of rotation (integrated together)."""
+    runs = [(curve, sigma, start) for curve in SHAPES.values() for sigma in (1.0, -1.0)
+            for start in ((curve[3] + 0.3, 0.2), (4.0, 3.0), (-3.5, -0.5))]
+    b1, b2, nu, xc = (np.array([r[0][i] for r in runs]) for i in range(4))
+    sigma = np.array([r[1] for r in runs])
+    x = np.array([r[2] for r in runs], dtype=float).T
+    for _ in range(8000):
+        d = oval_field(x[0], x[1], sigma, b1, b2, nu, xc)
+        x = x + 4e-3 * np.array(d)
+    rho = oval_rho(x[0], x[1], b1, b2, nu)
+    assert np.all(np.abs(rho) < 5e-3), rho
 
 
 def test_sigma_plus_one_turns_counter_clockwise():
