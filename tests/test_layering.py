@@ -44,7 +44,7 @@ LAYERS = {
     "metrics": 6,
     "sim": 7,
     "group": 8,
-    "viz": 9, "io": 9, "experiments": 9, "testing": 9,
+    "viz": 9, "io": 9, "experiments": 9, "testing": 9, "envs": 9, "sweep": 9,
     "cli": 10,
     "__init__": 11,
 }
