@@ -119,13 +119,18 @@ class SimulatedBrakes(_SimulatedDevice):
         self.command(RELEASE, t)
 
 
+#: Time from a bracelet command to the vibration felt [s]: the motor's lag of about 20 ms
+#: plus its 35 ms rise time (thesis §3.1).
+BRACELET_LAG_S = 0.055
+
+
 class SimulatedBracelets(_SimulatedDevice):
     """Vibrating bracelets with the motor lag of §3.1: about 20 ms of lag plus a 35 ms
-    rise time, so a cue is felt 55 ms after it is sent (``lag``)."""
+    rise time, so a cue is felt 55 ms after it is sent (``lag``, :data:`BRACELET_LAG_S`)."""
 
     name = "bracelet"
 
-    def __init__(self, batch: int = 1, lag: float = 0.055, record_events: bool = True) -> None:
+    def __init__(self, batch: int = 1, lag: float = BRACELET_LAG_S, record_events: bool = True) -> None:
         super().__init__(batch, lag, record_events)
 
     def left(self, t: float) -> None:

@@ -63,6 +63,47 @@ class RandomStream:
         """One uniform draw per walker (for parameters drawn once at the start)."""
         return np.array([g.uniform(low, high) for g in self._gens])
 
+    # ------------------------------------------------------------ rows of a batch
+    # Environments that reset walkers one at a time (sharewalk.envs) assemble a batch from
+    # streams made for single walkers, and replace some walkers' streams by fresh ones.
+    # Both keep every walker's sequence of draws exactly as its own stream would give it:
+    # the draws a stream made ahead (its block) move with its walker, and the others' blocks
+    # are extended by drawing further from their own generators, which is what their next
+    # block would have drawn.
+
+    @classmethod
+    def stack(cls, streams: list[RandomStream]) -> RandomStream:
+        """One stream whose walkers are those of ``streams``, in order (each walker draws
+        exactly what it would have drawn from its own stream)."""
+        if not streams:
+            raise ValueError("stack needs at least one stream")
+        out = cls.__new__(cls)
+        out._gens = [g for s in streams for g in s._gens]
+        out._normal = _Blocks.joined(out._gens, [s._normal for s in streams])
+        out._uniform = _Blocks.joined(out._gens, [s._uniform for s in streams])
+        return out
+
+    def replace_rows(self, rows: NDArray[np.intp], other: RandomStream) -> RandomStream:
+        """A stream in which walkers ``rows`` (ascending, unique) are those of ``other`` (one
+        per row, in order) and the other walkers keep their own streams. ``self`` and
+        ``other`` must not be used afterwards (they share generators with the result)."""
+        rows = np.asarray(rows, dtype=np.intp)
+        if len(rows) != len(other):
+            raise ValueError(f"{len(rows)} rows to replace with a stream of {len(other)} walkers")
+        keep = np.setdiff1d(np.arange(len(self)), rows)
+        order = np.argsort(np.concatenate([keep, rows]), kind="stable")  # back to row order
+        parts = [self._subset(keep), other]
+        joined = RandomStream.stack(parts)
+        return joined._subset(order)
+
+    def _subset(self, rows: NDArray[np.intp]) -> RandomStream:
+        """The stream of walkers ``rows`` (with their blocks of draws made ahead)."""
+        out = RandomStream.__new__(RandomStream)
+        out._gens = [self._gens[i] for i in rows]
+        out._normal = self._normal.subset(out._gens, rows)
+        out._uniform = self._uniform.subset(out._gens, rows)
+        return out
+
 
 #: The former name of :class:`RandomStream` (it draws uniforms too).
 NormalStream = RandomStream
@@ -75,6 +116,33 @@ class _Blocks:
         self._gens, self._block, self._draw = gens, int(block), draw
         self._buf = np.empty((0, len(gens)))  # (block, B): each step's draws are one contiguous row
         self._pos = 0
+
+    def remaining(self) -> NDArray[np.float64]:
+        """The draws made ahead and not used yet: ``(R, B)``."""
+        return self._buf[self._pos:]
+
+    @classmethod
+    def joined(cls, gens: list[np.random.Generator], parts: list[_Blocks]) -> _Blocks:
+        """The blocks of several streams side by side (``gens``: all their generators, in
+        order): each column keeps its draws made ahead, and the shorter columns draw further
+        from their own generators (what their next block would have drawn first)."""
+        first = parts[0]
+        depth = max(p.remaining().shape[0] for p in parts)
+        columns = []
+        for p in parts:
+            rem = p.remaining()
+            if rem.shape[0] < depth:
+                more = np.stack([p._draw(g, depth - rem.shape[0]) for g in p._gens], axis=1)
+                rem = np.concatenate([rem, more.reshape(depth - rem.shape[0], len(p._gens))], axis=0)
+            columns.append(rem)
+        out = cls(gens, first._block, first._draw)
+        out._buf = np.concatenate(columns, axis=1) if depth else np.empty((0, len(gens)))
+        return out
+
+    def subset(self, gens: list[np.random.Generator], rows: NDArray[np.intp]) -> _Blocks:
+        out = _Blocks(gens, self._block, self._draw)
+        out._buf = self.remaining()[:, rows]
+        return out
 
     def next(self) -> NDArray[np.float64]:
         if self._pos >= self._buf.shape[0]:

@@ -57,7 +57,10 @@ class OscillatingSpeed:
     def init(self, batch: int) -> None:
         return None
 
-    def step(self, state: None, t: float, dt: float, batch: int) -> tuple[None, FloatArray]:
+    def step(self, state: None, t: float | FloatArray, dt: float, batch: int) -> tuple[None, FloatArray]:
+        if np.ndim(t):  # each walker's own clock (environments that reset walkers one at a time)
+            v = self.mean + self.amplitude * np.sin(2.0 * math.pi * self.frequency * np.asarray(t) + self.phase)
+            return None, np.broadcast_to(np.maximum(v, 0.0), (batch,)).astype(float)
         v = self.mean + self.amplitude * math.sin(2.0 * math.pi * self.frequency * t + self.phase)
         return None, np.full(batch, max(v, 0.0))
 
