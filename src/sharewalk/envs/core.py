@@ -331,22 +331,29 @@ class SharedControlCore:
             due[moving] = _through_ring(w.command_history, w.command_slot, moving, sent[moving])
             command = Command(authority=due[:, 0], omega=due[:, 1],
                               actuators={"brake": due[:, 2]} if "brake" in command.actuators else {})
+        everyone = bool(active.all())  # (the common case: no masking)
+
+        def pick(new: Any, old: Any) -> Any:
+            return new if everyone else np.where(active, new, old)
+
         obs = sc.walker.observe(w.plant, w.t, w.v, w.omega, w.actuated)
         user, intent = sc.user.step(w.user, obs, dt, felt)
         intent = intent.masked(active)
-        auth = np.where(active, command.authority, 0.0)
-        applied = Command(authority=auth, omega=command.omega,
-                          actuators={k: np.where(active, v, 0.0) for k, v in command.actuators.items()})
+        auth = pick(command.authority, 0.0)
+        applied = command if everyone else Command(
+            authority=auth, omega=command.omega,
+            actuators={k: np.where(active, v, 0.0) for k, v in command.actuators.items()})
         # a walker whose episode is over gets no intent and no command: it stands still
         w.plant, motion = sc.walker.step(w.plant, intent, applied, dt)
         w.user = user
-        w.t = np.where(active, w.t + dt, w.t)
+        w.t = pick(w.t + dt, w.t)
         w.steps = w.steps + active
-        w.v = np.where(active, motion.v if motion.v_meas is None else motion.v_meas, w.v)
-        w.omega = np.where(active, motion.omega if motion.omega_meas is None else motion.omega_meas, w.omega)
+        w.v = pick(motion.v if motion.v_meas is None else motion.v_meas, w.v)
+        w.omega = pick(motion.omega if motion.omega_meas is None else motion.omega_meas, w.omega)
         if motion.actuated is not None:
-            w.actuated = np.where(active, motion.actuated, w.actuated)
-        w.brake = np.where(active, applied.actuators.get("brake", np.zeros(self.batch)), w.brake)
+            w.actuated = pick(motion.actuated, w.actuated)
+        if "brake" in applied.actuators:
+            w.brake = pick(applied.actuators["brake"], w.brake)
         # the static frame of the new pose, tracked (a global search every few steps, as the loop)
         st = sc.settings
         p = w.proj
@@ -366,19 +373,20 @@ class SharedControlCore:
                 proj = Projection(*full)
                 theta_tilde, e_theta = monitor_errors(*as_batch(w.plant.theta, proj.theta_d, proj.l_y),
                                                       sc.monitor_approach_gain)
-        keep = ~active
-        w.proj = Projection(*(np.where(keep, old, new) for old, new in zip(w.proj, proj, strict=True)))
-        w.theta_tilde = np.where(keep, w.theta_tilde, theta_tilde)
-        w.e_theta = np.where(keep, w.e_theta, e_theta)
-        w.clearance = np.where(keep, w.clearance, self._clearance(w.plant, self.batch))
+        w.proj = proj if everyone else Projection(*(pick(new, old) for old, new in zip(w.proj, proj, strict=True)))
+        w.theta_tilde = pick(theta_tilde, w.theta_tilde)
+        w.e_theta = pick(e_theta, w.e_theta)
+        w.clearance = pick(self._clearance(w.plant, self.batch), w.clearance)
         # statistics and reward of the step
-        handover = active & (auth > 0.0) & (w.authority <= 0.0)
-        w.authority = np.where(active, auth, w.authority)
-        w.sum_abs_l_y += np.where(active, np.abs(w.proj.l_y), 0.0)
-        w.sum_authority += np.where(active, auth, 0.0)
-        w.robot_steps += active & (auth > 0.0)
+        robot = active & (auth > 0.0)
+        handover = robot & (w.authority <= 0.0)
+        w.authority = pick(auth, w.authority)
+        abs_l_y = np.abs(w.proj.l_y)
+        w.sum_abs_l_y += pick(abs_l_y, 0.0)
+        w.sum_authority += auth  # (0 where inactive)
+        w.robot_steps += robot
         w.handovers += handover
-        w.min_clearance = np.where(active, np.minimum(w.min_clearance, w.clearance), w.min_clearance)
+        w.min_clearance = pick(np.minimum(w.min_clearance, w.clearance), w.min_clearance)
         hit = active & (w.clearance <= 0.0) & ~w.collided
         w.collided |= hit
         finished = np.zeros(self.batch, dtype=bool)
@@ -391,25 +399,30 @@ class SharedControlCore:
         terminated |= stop
         truncated |= out_of_time
         w.done |= stop | out_of_time
-        r = -dt * (rw.lateral_weight * np.abs(w.proj.l_y) + rw.authority_weight * auth)
+        r = -dt * (rw.lateral_weight * abs_l_y + rw.authority_weight * auth)
         r -= rw.handover_weight * handover + rw.collision_penalty * hit
         r += rw.goal_bonus * arrived
-        return np.where(active, r, 0.0)
+        return pick(r, 0.0)
 
     # ------------------------------------------------------------ what the agent sees
     def observation(self) -> NDArray[np.float32]:
         w, sc = self._w, self.scenario
-        cols = (w.proj.l_y, w.e_theta, w.theta_tilde, w.v, w.omega, w.proj.curvature,
-                np.clip(w.proj.s / sc.path.length, 0.0, 1.0), np.minimum(w.clearance, self.params.clearance_cap),
-                w.authority, w.brake, w.bracelet, np.minimum(w.t / sc.settings.duration, 1.0))
+        out = np.empty((self.batch, len(OBSERVATION_FIELDS)))
+        for i, col in enumerate((w.proj.l_y, w.e_theta, w.theta_tilde, w.v, w.omega, w.proj.curvature,
+                                 w.proj.s / sc.path.length, w.clearance, w.authority, w.brake, w.bracelet,
+                                 w.t / sc.settings.duration)):
+            out[:, i] = col
         low, high = self._bounds
-        return np.clip(np.stack(cols, axis=1), low, high).astype(np.float32)
+        return np.clip(out, low, high, out=out).astype(np.float32)
 
     def info(self, ended: NDArray[np.bool_], bad: NDArray[np.bool_]) -> dict[str, Any]:
         """Per-walker arrays of the step, and the episode's metrics where it ended."""
         w = self._w
-        return {"t_s": w.t.copy(), "l_y_m": w.proj.l_y.copy(), "authority": w.authority.copy(),
-                "invalid_action": bad.copy(), "episode": self.episode_metrics(), "ended": ended.copy()}
+        info = {"t_s": w.t.copy(), "l_y_m": w.proj.l_y.copy(), "authority": w.authority.copy(),
+                "invalid_action": bad.copy(), "ended": ended.copy()}
+        if ended.any():
+            info["episode"] = self.episode_metrics()
+        return info
 
     def episode_metrics(self) -> dict[str, NDArray[Any]]:
         """The metrics of each walker's episode so far (names and units of
