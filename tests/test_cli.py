@@ -152,3 +152,23 @@ def test_the_progress_bar_of_a_long_run_starts(monkeypatch):
     update(0.5)  # past one second: the bar starts (a TypeError here before the fix)
     update(0.9)
     close()
+
+
+def test_the_experiment_bar_counts_runs(monkeypatch):
+    """``sharewalk experiment`` shows NAME, a bar, done/total runs and the times on stderr
+    (a terminal here), from before the first total is known to the end."""
+    import io
+
+    from rich.console import Console
+
+    from sharewalk import cli
+
+    screen = io.StringIO()
+    monkeypatch.setattr(cli.err_console, "_console", Console(file=screen, force_terminal=True, width=100))
+    update, close = cli._runs_progress("demo-exp")
+    update(0.0, 4.0)
+    update(2.0, 4.0)
+    cli.err_console.console.file.flush()
+    close()
+    text = screen.getvalue()
+    assert "demo-exp" in text and "2/4 runs" in text

@@ -1,5 +1,5 @@
 """``sharewalk run`` on group scenarios (chapter 9): the single run's contract (exit codes,
-one JSON object, metrics.json, log.npz, --no-log, errors naming file and key)."""
+one JSON object, metrics.json, log.npz or log.parquet, --no-log, errors naming file and key)."""
 
 import json
 
@@ -63,6 +63,24 @@ def test_no_log_writes_the_metrics_only_and_the_table_is_flat(scenario, capsys):
     files = sorted(p.name for p in __import__("pathlib").Path("out/crowd").iterdir())
     assert files == ["metrics.json"]
     assert json.loads(__import__("pathlib").Path("out/crowd/metrics.json").read_text())["groups"] == 2
+
+
+@pytest.mark.slow
+def test_a_group_log_as_parquet(scenario, capsys):
+    """``--log-format parquet``: log.parquet, one row per logged step and walker, instead of log.npz."""
+    import numpy as np
+
+    from sharewalk.io.outputs import load_log
+
+    two = ONE.format(extra='[[walkers]]\npose = [0.0, -1.2, 0.0]\nuser = "uncooperative"\n')
+    f = scenario(two)
+    assert main(["run", f, "--json", "--log-format", "parquet"]) == 0
+    json.loads(capsys.readouterr().out)
+    folder = __import__("pathlib").Path("out/crowd")
+    assert sorted(p.name for p in folder.iterdir()) == ["log.parquet", "metrics.json"]
+    log = load_log(folder / "log.parquet")
+    rows = len(log["t"])
+    assert log["x"].shape == (rows, 2) and "ctrl.force_x" in log and np.all(np.diff(log["t"][:, 0]) > 0)
 
 
 @pytest.mark.slow

@@ -19,15 +19,15 @@ def test_table_5_1_trends(thresholds):
     """§5.3.2, Table 5.1: as theta_q2 grows, braking actions fall and the mean braking time
     rises; the errors stay within the critical distances l_o (Fig 5.9)."""
     rows = thresholds.rows
-    assert [r["theta_q2 [deg]"] for r in rows] == [20, 30, 40]
-    actions = [r["braking actions"] for r in rows]
-    mean_time = [r["mean braking time [s]"] for r in rows]
+    assert [r["theta_q2_deg"] for r in rows] == [20, 30, 40]
+    actions = [r["braking_actions"] for r in rows]
+    mean_time = [r["mean_braking_time_s"] for r in rows]
     assert actions[0] > actions[1] > actions[2]
     assert mean_time[0] < mean_time[1] < mean_time[2]
-    lat = [r["mean |l| [m]"] for r in rows]
+    lat = [r["mean_abs_l_m"] for r in rows]
     assert lat[0] < lat[1] < lat[2]  # a smaller theta_q2 follows the path better
     for r in rows:
-        assert r["max |l| [m]"] < r["l_o [m]"] + 0.1  # 100 ms delay margin
+        assert r["max_abs_l_m"] < r["l_o_m"] + 0.1  # 100 ms delay margin
     assert thresholds.summary["trend_actions_fall"] and thresholds.summary["trend_mean_braking_time_rises"]
 
 
@@ -39,15 +39,15 @@ def test_table_5_1_trends_with_the_delay_compensated():
     comp = run_experiment("braking-thresholds-compensated", runs=8, seed=0)
     assert comp.summary["compensation"] == "smith" and comp.summary["delay_compensation_s"] == 0.1
     rows = comp.rows
-    actions = [r["braking actions"] for r in rows]
-    mean_time = [r["mean braking time [s]"] for r in rows]
+    actions = [r["braking_actions"] for r in rows]
+    mean_time = [r["mean_braking_time_s"] for r in rows]
     assert actions[0] > actions[1] > actions[2]
     assert mean_time[0] < mean_time[1] < mean_time[2]
     assert comp.summary["trend_actions_fall"] and comp.summary["trend_mean_braking_time_rises"]
     plain = run_experiment("braking-thresholds", runs=8, seed=0)
     assert plain.summary["compensation"] == "none"
-    assert rows[0]["braking actions"] < plain.rows[0]["braking actions"]
-    assert rows[0]["braking time [s]"] < plain.rows[0]["braking time [s]"]
+    assert rows[0]["braking_actions"] < plain.rows[0]["braking_actions"]
+    assert rows[0]["braking_time_s"] < plain.rows[0]["braking_time_s"]
 
 
 def test_braking_thresholds_options():
@@ -61,9 +61,9 @@ def test_braking_thresholds_options():
 def test_delay_compensation_brings_the_delayed_run_closer_to_ideal():
     r = run_experiment("delay-compensation", runs=6, seed=1)
     by = {row["case"]: row for row in r.rows}
-    e = {k: v["mean |e_theta| [deg]"] for k, v in by.items()}
+    e = {k: v["mean_abs_e_theta_deg"] for k, v in by.items()}
     assert abs(e["compensated"] - e["ideal"]) < abs(e["delayed"] - e["ideal"])
-    assert by["compensated"]["braking actions"] < by["delayed"]["braking actions"]
+    assert by["compensated"]["braking_actions"] < by["delayed"]["braking_actions"]
     assert by["compensated"]["prediction"] == "smith" and by["compensated (literal)"]["prediction"] == "literal"
     # §5.3.2's under- vs overestimated delay: checked and reported, not asserted (it holds
     # only in part, see the summary's note and issue 13)
@@ -80,7 +80,7 @@ def test_experiment_outputs(thresholds, tmp_path):
     assert {"table.csv", "table.md", "summary.json", "lateral_error.png"} <= names
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["experiment"] == "braking-thresholds" and len(summary["rows"]) == 3
-    assert "| theta_q2 [deg] |" in (tmp_path / "table.md").read_text()
+    assert "| theta_q2_deg [deg] |" in (tmp_path / "table.md").read_text()
 
 
 @pytest.mark.slow
@@ -107,11 +107,11 @@ def test_guidance_comparison_lateral_error_table_5_3(comparison):
     below haptic only (less than half)."""
     by = {r["strategy"]: r for r in comparison.rows}
     braking, haptic, combined = by["braking"], by["haptic"], by["braking_haptic"]
-    assert combined["mean |l_y| [m]"] == pytest.approx(braking["mean |l_y| [m]"], rel=0.25)
-    assert combined["mean |l_y| [m]"] < 0.5 * haptic["mean |l_y| [m]"]
+    assert combined["mean_abs_l_y_m"] == pytest.approx(braking["mean_abs_l_y_m"], rel=0.25)
+    assert combined["mean_abs_l_y_m"] < 0.5 * haptic["mean_abs_l_y_m"]
     # the bracelets are on for a larger share of time in haptic-only guidance (Fig 5.17b)
-    assert haptic["bracelets active [%]"] > combined["bracelets active [%]"]
-    assert braking["bracelets interventions"] == 0 and haptic["brakes interventions"] == 0
+    assert haptic["bracelets_active_percent"] > combined["bracelets_active_percent"]
+    assert braking["bracelets_interventions"] == 0 and haptic["brakes_interventions"] == 0
     assert comparison.summary["runs_per_strategy"] == 8 * 3
 
 
@@ -121,7 +121,7 @@ def test_guidance_comparison_lateral_error_table_5_3(comparison):
 @pytest.mark.slow
 def test_guidance_comparison_combined_brakes_less_often(comparison):
     by = {r["strategy"]: r for r in comparison.rows}
-    assert by["braking_haptic"]["brakes interventions"] < 0.8 * by["braking"]["brakes interventions"]
+    assert by["braking_haptic"]["brakes_interventions"] < 0.8 * by["braking"]["brakes_interventions"]
 
 
 def test_bracelet_lead_times_on_a_synthetic_log():
@@ -151,7 +151,7 @@ def test_bracelet_lead_times_on_a_synthetic_log():
 def test_guidance_comparison_reports_the_lead_times(comparison):
     lead = comparison.summary["bracelet_to_brake_lead_s"]
     combined = next(r for r in comparison.rows if r["strategy"] == "braking_haptic")
-    actions = combined["brakes interventions"] * comparison.summary["runs_per_strategy"]
+    actions = combined["brakes_interventions"] * comparison.summary["runs_per_strategy"]
     # onsets from released brakes: at most the braking actions (which count wheel-to-wheel switches too)
     assert 0 < lead["brake_onsets"] <= round(actions) + 1e-9
     assert 0.0 <= lead["share_below_reaction"] <= 1.0 and lead["p10"] <= lead["median"] <= lead["p90"]
@@ -172,19 +172,19 @@ def test_guidance_comparison_adaptive_thresholds(comparison):
     assert set(side) == set(base) == set(summary["adaptive_fewer_contacts"])
     for name in base:
         for variant, row in (("fixed", by[name]), ("adaptive", by[name + "_adaptive"])):
-            assert side[name][variant]["contacts_percent"] == row["runs with contact [%]"]
-            assert side[name][variant]["mean_abs_l_y_m"] == row["mean |l_y| [m]"]
-            assert side[name][variant]["brakes_actions"] == row["brakes interventions"]
-            assert side[name][variant]["bracelets_active_percent"] == row["bracelets active [%]"]
+            assert side[name][variant]["contacts_percent"] == row["runs_with_contact_percent"]
+            assert side[name][variant]["mean_abs_l_y_m"] == row["mean_abs_l_y_m"]
+            assert side[name][variant]["brakes_actions"] == row["brakes_interventions"]
+            assert side[name][variant]["bracelets_active_percent"] == row["bracelets_active_percent"]
         assert summary["adaptive_fewer_contacts"][name] == (
-            by[name + "_adaptive"]["runs with contact [%]"] < by[name]["runs with contact [%]"])
+            by[name + "_adaptive"]["runs_with_contact_percent"] < by[name]["runs_with_contact_percent"])
     for name in ("braking", "braking_haptic"):
         fixed, adaptive = by[name], by[name + "_adaptive"]
         assert summary["adaptive_fewer_contacts"][name]
-        assert adaptive["runs with contact [%]"] < 0.5 * fixed["runs with contact [%]"]
-        assert adaptive["mean |l_y| [m]"] < fixed["mean |l_y| [m]"]
-        assert adaptive["brakes interventions"] > fixed["brakes interventions"]  # the price: more braking
-    assert by["haptic_adaptive"]["brakes interventions"] == 0
+        assert adaptive["runs_with_contact_percent"] < 0.5 * fixed["runs_with_contact_percent"]
+        assert adaptive["mean_abs_l_y_m"] < fixed["mean_abs_l_y_m"]
+        assert adaptive["brakes_interventions"] > fixed["brakes_interventions"]  # the price: more braking
+    assert by["haptic_adaptive"]["brakes_interventions"] == 0
     routes = summary["adaptive_thresholds"]["routes"]
     assert set(routes) == set(summary["routes"])
     assert all(0.0 < r["brake_scale_mean"] <= 1.0 and r["min_m"] > 0.0 for r in routes.values())
@@ -282,7 +282,7 @@ def within_thesis_uncertainty(row, target):
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("target", ["std |l_y| [m]", "bracelets active [%]"])
+@pytest.mark.parametrize("target", ["std_abs_l_y_m", "bracelets_active_percent"])
 def test_fitted_haptic_user_reproduces_the_haptic_row_on_held_out_users(held_out_haptic, target):
     """§5.5.1, Table 5.3, haptic guidance: "std |l_y| 0.27 m", "% time active controller
     45.95". The fitted user, on users the fit did not see, within two standard errors of
@@ -297,7 +297,7 @@ def test_fitted_haptic_user_reproduces_the_haptic_row_on_held_out_users(held_out
                    "summary and the closing note of issue 13.")
 def test_fitted_haptic_user_reproduces_the_mean_lateral_error(held_out_haptic):
     """§5.5.1, Table 5.3, haptic guidance: "Average |l_y| 0.59 m"."""
-    assert within_thesis_uncertainty(held_out_haptic, "mean |l_y| [m]")
+    assert within_thesis_uncertainty(held_out_haptic, "mean_abs_l_y_m")
 
 
 @pytest.mark.slow

@@ -22,13 +22,13 @@ def test_section_7_5_users(users):
     and the motors never return to the rigid mode after the first hand-over; the
     cooperative user's stiffness kappa_p tends to 0."""
     by = {r["user"]: r for r in users.rows}
-    assert by["rigid"]["end |l_y| [m]"] < 0.05 and by["rigid"]["rigid time [%]"] == 100.0
+    assert by["rigid"]["end_abs_l_y_m"] < 0.05 and by["rigid"]["rigid_time_percent"] == 100.0
     unc = by["uncooperative"]
-    assert unc["rigid activations"] == 1
-    assert unc["max V after hand-over"] < 0.75
-    assert unc["end |l_y| [m]"] > 0.3 and unc["end |l_y| std [m]"] < 0.1  # parallel, off the path
-    assert by["cooperative"]["end kappa_p"] < 0.05 and by["cooperative"]["end |l_y| [m]"] < 0.05
-    assert by["uncooperative"]["mean kappa_p"] > 10 * by["cooperative"]["mean kappa_p"]
+    assert unc["rigid_activations"] == 1
+    assert unc["max_v_after_handover"] < 0.75
+    assert unc["end_abs_l_y_m"] > 0.3 and unc["end_l_y_std_m"] < 0.1  # parallel, off the path
+    assert by["cooperative"]["end_kappa_p"] < 0.05 and by["cooperative"]["end_abs_l_y_m"] < 0.05
+    assert by["uncooperative"]["mean_kappa_p"] > 10 * by["cooperative"]["mean_kappa_p"]
     assert all(users.summary[k] for k in ("rigid_follows_the_path", "uncooperative_parallel",
                                           "uncooperative_single_rigid_phase", "uncooperative_V_bounded",
                                           "cooperative_kappa_p_to_zero"))
@@ -52,16 +52,16 @@ def test_steering_singularity():
     below, above = (f"0.5 m/s^2 restart, standstill friction {t} N m" for t in (5, 12))
     assert {v for v, _ in by} == {step, gradual, below, above}
     for variant in (step, gradual, below, above):
-        assert by[variant, "phi_d"]["max |phi_ref| in the stop [deg]"] < 1.0
-        assert by[variant, "phi_1"]["max |phi_ref| in the stop [deg]"] == pytest.approx(90.0, abs=1.0)
-        assert by[variant, "phi_2"]["max |phi_ref| in the stop [deg]"] == pytest.approx(45.0, abs=0.5)
-        assert by[variant, "phi_1"]["backwards after restart [m]"] == 0.0  # never back, unlike Fig 7.10
+        assert by[variant, "phi_d"]["max_abs_phi_ref_in_stop_deg"] < 1.0
+        assert by[variant, "phi_1"]["max_abs_phi_ref_in_stop_deg"] == pytest.approx(90.0, abs=1.0)
+        assert by[variant, "phi_2"]["max_abs_phi_ref_in_stop_deg"] == pytest.approx(45.0, abs=0.5)
+        assert by[variant, "phi_1"]["backwards_after_restart_m"] == 0.0  # never back, unlike Fig 7.10
     # the wheel at its end stop (60 deg), not beyond, without or with a friction the motors overcome
     for variant in (step, gradual, below):
-        assert by[variant, "phi_1"]["max |phi| in the stop [deg]"] == pytest.approx(60.0, abs=0.01)
-    assert by[above, "phi_1"]["max |phi| in the stop [deg]"] < 10.0  # stuck near straight
-    extra = {k: r["extra |l_y| after restart [m]"] for k, r in by.items()}
-    e_theta = {k: r["max |e_theta| after restart [deg]"] for k, r in by.items()}
+        assert by[variant, "phi_1"]["max_abs_phi_in_stop_deg"] == pytest.approx(60.0, abs=0.01)
+    assert by[above, "phi_1"]["max_abs_phi_in_stop_deg"] < 10.0  # stuck near straight
+    extra = {k: r["extra_abs_l_y_after_restart_m"] for k, r in by.items()}
+    e_theta = {k: r["max_abs_e_theta_after_restart_deg"] for k, r in by.items()}
     # one-step restart: centimetres and degrees, phi_d least
     assert extra[step, "phi_d"] < 0.001 < 0.02 < extra[step, "phi_2"] < extra[step, "phi_1"]
     assert e_theta[step, "phi_d"] < 0.1 < 3.0 < e_theta[step, "phi_2"] < e_theta[step, "phi_1"]
@@ -110,17 +110,17 @@ def test_cooperation_index_table(cooperation):
     assert [len(v) for v in rows.values()] == [3, 3]
     s = res.summary
     for b, thesis in TABLE_7_1.items():
-        ic = [r["I_c [A^-2]"] for r in rows[b]]
+        ic = [r["i_c_a2"] for r in rows[b]]
         assert s[f"{b}_I_c"] == ic
-        assert [r["thesis I_c [A^-2]"] for r in rows[b]] == list(thesis)
+        assert [r["thesis_i_c_a2"] for r in rows[b]] == list(thesis)
         for r, t, within in zip(rows[b], thesis, s["within_fit_tolerance"][b], strict=True):
-            assert r["relative error"] == pytest.approx(r["I_c [A^-2]"] / t - 1.0)
-            assert within == (abs(r["relative error"]) <= COOPERATION_FIT_TOLERANCE)
+            assert r["relative_error"] == pytest.approx(r["i_c_a2"] / t - 1.0)
+            assert within == (abs(r["relative_error"]) <= COOPERATION_FIT_TOLERANCE)
     for r, t in zip(rows["cooperative"], TABLE_7_1["cooperative"], strict=True):
-        assert r["I_c [A^-2]"] == pytest.approx(t, rel=COOPERATION_FIT_TOLERANCE)
-        assert r["rigid activations"] == 0  # the thesis: the torque mode is always active
-    unc = [r["I_c [A^-2]"] for r in rows["uncooperative"]]
-    coop = [r["I_c [A^-2]"] for r in rows["cooperative"]]
+        assert r["i_c_a2"] == pytest.approx(t, rel=COOPERATION_FIT_TOLERANCE)
+        assert r["rigid_activations"] == 0  # the thesis: the torque mode is always active
+    unc = [r["i_c_a2"] for r in rows["uncooperative"]]
+    coop = [r["i_c_a2"] for r in rows["cooperative"]]
     assert s["min_cooperative_over_max_uncooperative"] == pytest.approx(min(coop) / max(unc))
     assert s["thesis_ratio"] == pytest.approx(4.573 / 0.267)
     assert s["cooperative_at_least_ten_times"] == (min(coop) >= 10 * max(unc))
@@ -156,7 +156,7 @@ def test_cooperation_testers_are_deterministic(cooperation):
     row = cooperation.rows[4]
     assert cooperation.summary["seed"] == HELD_OUT_SEED
     assert cooperation_index_of("cooperative", cooperation.summary["fitted_testers"]["cooperative_bias_rad"][1],
-                                seed=0) == pytest.approx(row["I_c [A^-2]"], rel=1e-9)
+                                seed=0) == pytest.approx(row["i_c_a2"], rel=1e-9)
 
 
 def test_sensitivity_of_the_cycloidal_gain(cooperation):

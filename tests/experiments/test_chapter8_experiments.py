@@ -49,20 +49,20 @@ def test_grid_always_has_a_landmark_in_view():
 
 @pytest.mark.slow
 def test_rows_and_summary(small):
-    assert [r["reading period [s]"] for r in small.rows] == list(LP_PERIODS)
+    assert [r["reading_period_s"] for r in small.rows] == list(LP_PERIODS)
     assert small.columns == LP_COLUMNS
     for row in small.rows:
         for c in LP_COLUMNS:
-            assert isinstance(row[c], float) and math.isfinite(row[c]), (row["reading period [s]"], c, row[c])
-        assert row["|e_theta| q1 [deg]"] <= row["median |e_theta| [deg]"] <= row["|e_theta| q3 [deg]"]
-        assert row["max path error q1 [m]"] <= row["median max path error [m]"] <= row["max path error q3 [m]"]
-        assert 0.0 < row["robot in control [%]"] < 100.0
+            assert isinstance(row[c], float) and math.isfinite(row[c]), (row["reading_period_s"], c, row[c])
+        assert row["abs_e_theta_q1_deg"] <= row["median_abs_e_theta_deg"] <= row["abs_e_theta_q3_deg"]
+        assert row["max_path_error_q1_m"] <= row["median_max_path_error_m"] <= row["max_path_error_q3_m"]
+        assert 0.0 < row["robot_in_control_percent"] < 100.0
     # more uncertainty between readings: the EKF's position error grows with the period
-    err = [r["mean position error [m]"] for r in small.rows]
+    err = [r["mean_position_error_m"] for r in small.rows]
     assert err == sorted(err)
     s = small.summary
-    med_e = [r["median |e_theta| [deg]"] for r in small.rows]
-    med_d = [r["median max path error [m]"] for r in small.rows]
+    med_e = [r["median_abs_e_theta_deg"] for r in small.rows]
+    med_d = [r["median_max_path_error_m"] for r in small.rows]
     assert s["median_abs_e_theta_non_decreasing"] == non_decreasing(med_e)
     assert s["median_max_path_error_non_decreasing"] == non_decreasing(med_d)
     assert s["trend_reproduced"] == (non_decreasing(med_e) and non_decreasing(med_d))
@@ -94,18 +94,18 @@ def test_reliability_distribution(tmp_path):
     assert any("after a landmark reading" in lab for lab in labels)
     for row in res.rows:
         assert all(math.isfinite(row[c]) for c in res.columns if c != "instant")
-        assert row["V_dot std"] >= 0.0 and 0.0 <= row["p_gamma1"] <= 1.0 and 0.0 <= row["p_gamma2"] <= 1.0
+        assert row["v_dot_std"] >= 0.0 and 0.0 <= row["p_gamma1"] <= 1.0 and 0.0 <= row["p_gamma2"] <= 1.0
         if "takes over" in row["instant"]:  # the jump set D_0 of (8.9)
             assert row["q"] == 1.0 and row["p_gamma2"] >= SIM_PARAMS.p2
         if "hands back" in row["instant"]:  # D_1
             assert row["q"] == 0.0 and row["p_gamma1"] <= SIM_PARAMS.p1
         # the logged moments are those of (8.7): the mean is -v kappa e_hat^2
-        assert row["V_dot mean"] == pytest.approx(-row["v [m/s]"] * SIM_PARAMS.kappa
-                                                  * math.radians(row["e_hat [deg]"]) ** 2, rel=1e-6, abs=1e-12)
+        assert row["v_dot_mean"] == pytest.approx(-row["v_mps"] * SIM_PARAMS.kappa
+                                                  * math.radians(row["e_hat_deg"]) ** 2, rel=1e-6, abs=1e-12)
     # a reading shrinks the covariance: the std of V_dot per unit |e_hat| is smaller just after one
     after = next(r for r in res.rows if "after a landmark reading" in r["instant"])
     before = next(r for r in res.rows if "before the next reading" in r["instant"])
-    assert after["sigma_xy [m]"] < before["sigma_xy [m]"]
+    assert after["sigma_xy_m"] < before["sigma_xy_m"]
     files = write_experiment(res, tmp_path)
     assert {"pdfs.png", "timeline.png"} <= {f.name for f in files}
 
@@ -125,7 +125,7 @@ def test_cli_landmark_period(tmp_path):
 @pytest.mark.slow
 def test_full_size_path_error_trend(full):
     """Fig 8.4, bottom: at 100 runs per period the median maximum path error grows with Delta t."""
-    med_d = [r["median max path error [m]"] for r in full.rows]
+    med_d = [r["median_max_path_error_m"] for r in full.rows]
     assert full.summary["median_max_path_error_non_decreasing"] and non_decreasing(med_d)
     assert med_d[-1] > med_d[0]
 
@@ -139,8 +139,8 @@ def test_full_size_path_error_trend(full):
 def test_fig_8_4_trend(full):
     """The issue's test: the median |e_theta| and the median maximum path error do not
     decrease as the reading period grows (the trend of Fig 8.4)."""
-    med_e = [r["median |e_theta| [deg]"] for r in full.rows]
-    med_d = [r["median max path error [m]"] for r in full.rows]
+    med_e = [r["median_abs_e_theta_deg"] for r in full.rows]
+    med_d = [r["median_max_path_error_m"] for r in full.rows]
     assert non_decreasing(med_e) and non_decreasing(med_d)
 
 
@@ -153,10 +153,10 @@ def test_corridor_landmarks(tmp_path):
     for row in res.rows:
         for c in res.columns[1:]:
             assert math.isfinite(row[c]), (row["stretch"], c)
-        assert 0.0 <= row["robot leads [%]"] <= 100.0
-    assert res.rows[0]["robot leads [%]"] == 0.0  # lost: sub-path A is the user's
-    assert res.rows[0]["mean sigma_xy [m]"] > res.rows[1]["mean sigma_xy [m]"]  # landmark #1 localizes it
-    assert res.rows[-1]["mean sigma_xy [m]"] > res.rows[1]["mean sigma_xy [m]"]  # dead reckoning after #3
+        assert 0.0 <= row["robot_leads_percent"] <= 100.0
+    assert res.rows[0]["robot_leads_percent"] == 0.0  # lost: sub-path A is the user's
+    assert res.rows[0]["mean_sigma_xy_m"] > res.rows[1]["mean_sigma_xy_m"]  # landmark #1 localizes it
+    assert res.rows[-1]["mean_sigma_xy_m"] > res.rows[1]["mean_sigma_xy_m"]  # dead reckoning after #3
     assert res.summary["controller"]["p1"] == 0.7 and len(res.summary["landmarks_m"]) == 3
     files = write_experiment(res, tmp_path)
     assert {"trajectory.png", "reliability.png"} <= {f.name for f in files}

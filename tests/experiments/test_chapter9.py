@@ -59,9 +59,9 @@ def test_corridor_no_collisions_and_arrivals(corridor):
     assert set(rows) == {"cooperative", "uncooperative"}
     for condition, row in rows.items():
         assert row["collisions"] == 0, condition
-        assert row["min clearance [m]"] > 0.0, condition
-        assert row["min walker distance [m]"] > 0.8, condition  # two footprint radii
-        assert row["goal reached"] == 1.0, condition  # "all reach the end" (§9.8.1)
+        assert row["min_clearance_m"] > 0.0, condition
+        assert row["min_walker_distance_m"] > 0.8, condition  # two footprint radii
+        assert row["goal_reached"] == 1.0, condition  # "all reach the end" (§9.8.1)
     summary = corridor.summary
     assert isinstance(summary["reproduced"], bool)
     for claim in summary["claims"].values():
@@ -84,7 +84,7 @@ def test_cohesion_far_walker_waits_then_moves():
     assert np.all(r.log["v"][beyond, far] < 0.05)  # and waits while it is
     k = np.flatnonzero(act & (r.log["v"][:, far] > 0.2))
     assert len(k) and d[k[0], far] < d2  # then it moves, once the others are close
-    assert all(row["time to goal [s]"] is not None for row in exp.rows)  # every walker arrives
+    assert all(row["time_to_goal_s"] is not None for row in exp.rows)  # every walker arrives
     assert r.metrics["collisions"] == 0
     assert exp.summary["reproduced"] is True
 

@@ -49,8 +49,8 @@ def test_limit_cycle_shapes_table_and_claims(shapes):
     assert shapes.columns == SHAPES_COLUMNS
     assert [r["shape"] for r in shapes.rows][:3] == ["circle", "ellipse", "oval"]
     for row in shapes.rows[:3]:
-        assert row["min distance [m]"] > 0.65  # no contact with the obstacle
-        assert row["time to goal [s]"] is not None
+        assert row["min_distance_m"] > 0.65  # no contact with the obstacle
+        assert row["time_to_goal_s"] is not None
     claims = shapes.summary["claims"]
     assert set(claims) == {"ellipse_and_oval_start_earlier", "oval_farther_in_last_part"}
     assert all(isinstance(c["reproduced"], bool) for c in claims.values())
@@ -66,12 +66,12 @@ def crossing():
 def test_walkers_never_collide_with_scripted_people(crossing):
     """The issue's test: "Walkers never collide with scripted people in pedestrian-crossing"."""
     assert crossing.columns == CROSSING_COLUMNS
-    on = [r for r in crossing.rows if r["limit cycles"] == "on"]
+    on = [r for r in crossing.rows if r["limit_cycles"] == "on"]
     assert {r["scenario"] for r in on} == set(SCENARIOS)
     for row in on:
-        assert row["pedestrian collisions"] == 0, row["scenario"]
-        assert row["walker collisions"] == 0, row["scenario"]
-        assert row["min distance to people [m]"] > 0.65, row["scenario"]
+        assert row["pedestrian_collisions"] == 0, row["scenario"]
+        assert row["walker_collisions"] == 0, row["scenario"]
+        assert row["min_distance_to_people_m"] > 0.65, row["scenario"]
     assert crossing.summary["claims"]["no_collision_with_scripted_people"]["reproduced"] is True
 
 
@@ -79,28 +79,28 @@ def test_walkers_never_collide_with_scripted_people(crossing):
 def test_crossings_pass_behind(crossing):
     """§9.8.3, Figs 9.28-9.30: crossing people are passed behind (f3 of (9.19))."""
     for name in ("crossing single", "crossing pair"):
-        row = next(r for r in crossing.rows if r["scenario"] == name and r["limit cycles"] == "on")
-        assert row["passed behind fraction"] == 1.0, row
+        row = next(r for r in crossing.rows if r["scenario"] == name and r["limit_cycles"] == "on")
+        assert row["passed_behind_fraction"] == 1.0, row
 
 
 @pytest.mark.slow
 def test_crossing_claims_are_booleans(crossing):
     claims = crossing.summary["claims"]
     assert all(isinstance(c["reproduced"], bool) for c in claims.values())
-    assert all(math.isfinite(r["time to goal [s]"]) for r in crossing.rows if r["limit cycles"] == "on")
+    assert all(math.isfinite(r["time_to_goal_s"]) for r in crossing.rows if r["limit_cycles"] == "on")
 
 
 @pytest.mark.slow
 def test_replay_runs_and_reports_numbers():
     out = pedestrian_replay(runs=5, seed=0)
     assert out.columns == REPLAY_COLUMNS
-    assert {(r["recording"], r["limit cycles"]) for r in out.rows} == {
+    assert {(r["recording"], r["limit_cycles"]) for r in out.rows} == {
         (n, s) for n in ("eth", "zara01", "univ") for s in ("on", "off")}
     for row in out.rows:
         assert row["windows"] == 5
-        assert 0.0 <= row["collision rate"] <= 1.0
-        assert row["min distance min [m]"] is not None and row["min distance min [m]"] >= 0.0
-        assert 0.0 <= row["goal reached"] <= 1.0
+        assert 0.0 <= row["collision_rate"] <= 1.0
+        assert row["min_distance_min_m"] is not None and row["min_distance_min_m"] >= 0.0
+        assert 0.0 <= row["goal_reached"] <= 1.0
     assert all(isinstance(c["reproduced"], bool) for c in out.summary["claims"].values())
     for name in ("eth", "zara01", "univ"):
         route = out.summary["routes"][name]

@@ -38,7 +38,7 @@ from ..users.haptic import HapticResponse, HapticResponsiveSteering
 from ..users.speed import OscillatingSpeed
 from ..users.steering import DriftSteering
 from ..users.user import SimulatedUser
-from .base import ExperimentResult, register
+from .base import NO_PROGRESS, ExperimentResult, Progress, register, std_column
 
 FloatArray = NDArray[np.float64]
 
@@ -60,10 +60,10 @@ def _section_5_3_2_user(path: Path) -> SimulatedUser:
 
 
 def _braking_batch(path: Path, params: BrakingParams, runs: int, seed: int, delay: float,
-                   duration: float = 60.0) -> Result:
+                   duration: float = 60.0, progress: Progress = NO_PROGRESS) -> Result:
     return simulate_walkers(path, BrakedWalker(), _section_5_3_2_user(path), BrakingGuidance(path, params),
                             np.tile(FIG_5_7_POSE, (runs, 1)), SimSettings(duration=duration, actuation_delay=delay),
-                            seed=seed, info={"strategy": "braking"})
+                            seed=seed, info={"strategy": "braking"}, progress=progress.simulation(runs))
 
 
 def mean_std(values: list[float]) -> tuple[float, float]:
@@ -76,7 +76,7 @@ def _stat_row(result: Result, keys: dict[str, str]) -> dict[str, Any]:
     for column, key in keys.items():
         m, s = mean_std([w[key] for w in result.per_walker])
         row[column] = m
-        row[column + " std"] = s
+        row[std_column(column)] = s
     return row
 
 
@@ -94,10 +94,17 @@ def _braking_params(q2_deg: float, compensation: str, estimate_s: float) -> Brak
                          delay_prediction=compensation)
 
 
+#: The table of ``braking-thresholds`` (and ``braking-thresholds-compensated``).
+BRAKING_THRESHOLDS_COLUMNS = [
+    "theta_q2_deg", "l_o_m", "braking_actions", "braking_actions_std", "braking_time_s", "braking_time_std_s",
+    "mean_braking_time_s", "mean_braking_time_std_s", "mean_abs_l_m", "max_abs_l_m", "thesis_braking_actions",
+    "thesis_braking_time_s", "thesis_mean_braking_time_s"]
+
+
 @register("braking-thresholds", "Braking guidance for three upper thresholds (Table 5.1, Fig 5.9)",
-          "Table 5.1 and Fig 5.9", default_runs=30)
+          "Table 5.1 and Fig 5.9", default_runs=30, columns=BRAKING_THRESHOLDS_COLUMNS)
 def braking_thresholds(runs: int, seed: int, delay_s: float = DELAY_S, compensation: str = "none",
-                       name: str = "braking-thresholds") -> ExperimentResult:
+                       name: str = "braking-thresholds", progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """theta_q1 = 5 deg, theta_q2 in {20, 30, 40} deg, a ``delay_s`` (100 ms) actuation
     delay, the oscillating, drifting user of §5.3.2, ``runs`` seeds per threshold.
 
@@ -112,23 +119,21 @@ def braking_thresholds(runs: int, seed: int, delay_s: float = DELAY_S, compensat
     path = Path.from_waypoints(FIG_5_7_WAYPOINTS)
     approach = TanhApproach(k=0.5)
     rows, results = [], {}
-    keys = {"braking actions": "braking_actions", "braking time [s]": "braking_time_s",
-            "mean braking time [s]": "mean_braking_time_s", "mean |l| [m]": "mean_abs_lateral_error_m",
-            "max |l| [m]": "max_abs_lateral_error_m"}
+    keys = {"braking_actions": "braking_actions", "braking_time_s": "braking_time_s",
+            "mean_braking_time_s": "mean_braking_time_s", "mean_abs_l_m": "mean_abs_lateral_error_m",
+            "max_abs_l_m": "max_abs_lateral_error_m"}
+    progress.expect(3 * runs)
     for q2 in (20, 30, 40):
         params = _braking_params(q2, compensation, delay_s)
-        r = _braking_batch(path, params, runs, seed, delay_s)
+        r = _braking_batch(path, params, runs, seed, delay_s, progress=progress)
         results[q2] = r
-        row = {"theta_q2 [deg]": q2, "l_o [m]": approach.critical_distance(D(q2))}
+        row = {"theta_q2_deg": q2, "l_o_m": approach.critical_distance(D(q2))}
         row.update(_stat_row(r, keys))
         ref = TABLE_5_1[q2]
-        row.update({"thesis actions": ref[0], "thesis time [s]": ref[1], "thesis mean [s]": ref[2]})
+        row.update({"thesis_braking_actions": ref[0], "thesis_braking_time_s": ref[1], "thesis_mean_braking_time_s": ref[2]})
         rows.append(row)
-    actions = [r["braking actions"] for r in rows]
-    mean_time = [r["mean braking time [s]"] for r in rows]
-    columns = ["theta_q2 [deg]", "l_o [m]", "braking actions", "braking actions std", "braking time [s]",
-               "braking time [s] std", "mean braking time [s]", "mean braking time [s] std", "mean |l| [m]",
-               "max |l| [m]", "thesis actions", "thesis time [s]", "thesis mean [s]"]
+    actions = [r["braking_actions"] for r in rows]
+    mean_time = [r["mean_braking_time_s"] for r in rows]
     summary = {
         "trend_actions_fall": bool(actions[0] > actions[1] > actions[2]),
         "trend_mean_braking_time_rises": bool(mean_time[0] < mean_time[1] < mean_time[2]),
@@ -138,8 +143,8 @@ def braking_thresholds(runs: int, seed: int, delay_s: float = DELAY_S, compensat
         "compensation": compensation,
         "delay_compensation_s": 0.0 if compensation == "none" else delay_s,
         # what Table 5.1 gives and we do not reach: the ratios, and why
-        "actions_over_thesis": [r["braking actions"] / r["thesis actions"] for r in rows],
-        "mean_braking_time_over_thesis": [r["mean braking time [s]"] / r["thesis mean [s]"] for r in rows],
+        "actions_over_thesis": [r["braking_actions"] / r["thesis_braking_actions"] for r in rows],
+        "mean_braking_time_over_thesis": [r["mean_braking_time_s"] / r["thesis_mean_braking_time_s"] for r in rows],
         "thesis_note": _table_5_1_note(compensation, delay_s),
     }
 
@@ -151,15 +156,16 @@ def braking_thresholds(runs: int, seed: int, delay_s: float = DELAY_S, compensat
     title = "Braking guidance for theta_q2 in {20, 30, 40} deg"
     if compensation != "none":
         title += f", delay compensated ({compensation})"
-    return ExperimentResult(name, title, rows, columns, summary, {"lateral_error": figure})
+    return ExperimentResult(name, title, rows, BRAKING_THRESHOLDS_COLUMNS, summary, {"lateral_error": figure})
 
 
 @register("braking-thresholds-compensated", "Table 5.1 with the 100 ms delay compensated by (5.9) (Smith reading)",
-          "Table 5.1 and Fig 5.9 (compensated)", default_runs=30)
-def braking_thresholds_compensated(runs: int, seed: int) -> ExperimentResult:
+          "Table 5.1 and Fig 5.9 (compensated)", default_runs=30, columns=BRAKING_THRESHOLDS_COLUMNS)
+def braking_thresholds_compensated(runs: int, seed: int, progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """:func:`braking_thresholds` with ``compensation="smith"`` (the experiment CLI takes no
     options, so the variant is a registered experiment of its own)."""
-    return braking_thresholds(runs, seed, compensation="smith", name="braking-thresholds-compensated")
+    return braking_thresholds(runs, seed, compensation="smith", name="braking-thresholds-compensated",
+                              progress=progress)
 
 
 def _table_5_1_note(compensation: str, delay_s: float) -> str:
@@ -199,9 +205,16 @@ def _under_vs_over_note(checks: dict[str, dict[str, bool]]) -> str:
             "brakings.")
 
 
+#: The table of ``delay-compensation``.
+DELAY_COMPENSATION_COLUMNS = [
+    "case", "delay_s", "compensation_s", "prediction", "mean_abs_l_m", "mean_abs_l_std_m", "max_abs_l_m",
+    "max_abs_l_std_m", "braking_actions", "braking_actions_std", "braking_time_s", "mean_braking_time_s",
+    "mean_abs_e_theta_deg", "mean_abs_e_theta_std_deg"]
+
+
 @register("delay-compensation", "Ideal, delayed and compensated braking guidance (Fig 5.7)", "Fig 5.7",
-          default_runs=30)
-def delay_compensation(runs: int, seed: int) -> ExperimentResult:
+          default_runs=30, columns=DELAY_COMPENSATION_COLUMNS)
+def delay_compensation(runs: int, seed: int, progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """theta_q1 = 5 deg, theta_q2 = 40 deg (§5.3.2): no delay; a 100 ms delay; the same
     delay compensated by (5.9), in the Smith reading (the default) and the literal one; and
     the delay under- and overestimated by 30 % and 50 % (Smith reading).
@@ -211,22 +224,23 @@ def delay_compensation(runs: int, seed: int) -> ExperimentResult:
     pair (``under_vs_over``)."""
     path = Path.from_waypoints(FIG_5_7_WAYPOINTS)
     rows, results = [], {}
-    keys = {"mean |l| [m]": "mean_abs_lateral_error_m", "max |l| [m]": "max_abs_lateral_error_m",
-            "braking actions": "braking_actions", "braking time [s]": "braking_time_s",
-            "mean braking time [s]": "mean_braking_time_s", "mean |e_theta| [deg]": "mean_abs_attitude_error_deg"}
+    keys = {"mean_abs_l_m": "mean_abs_lateral_error_m", "max_abs_l_m": "max_abs_lateral_error_m",
+            "braking_actions": "braking_actions", "braking_time_s": "braking_time_s",
+            "mean_braking_time_s": "mean_braking_time_s", "mean_abs_e_theta_deg": "mean_abs_attitude_error_deg"}
+    progress.expect(len(DELAY_CASES) * runs)
     for name, (delay, comp, reading) in DELAY_CASES.items():
-        r = _braking_batch(path, _braking_params(40, reading, comp), runs, seed, delay)
+        r = _braking_batch(path, _braking_params(40, reading, comp), runs, seed, delay, progress=progress)
         results[name] = r
-        rows.append({"case": name, "delay [s]": delay, "compensation [s]": comp, "prediction": reading,
+        rows.append({"case": name, "delay_s": delay, "compensation_s": comp, "prediction": reading,
                      **_stat_row(r, keys)})
     by = {r["case"]: r for r in rows}
-    dist = {k: r["mean |e_theta| [deg]"] for k, r in by.items()}
-    lat = {k: r["mean |l| [m]"] for k, r in by.items()}
+    dist = {k: r["mean_abs_e_theta_deg"] for k, r in by.items()}
+    lat = {k: r["mean_abs_l_m"] for k, r in by.items()}
     under_vs_over = {}
     for pct in (30, 50):
         under, over = by[f"underestimated (-{pct} %)"], by[f"overestimated (+{pct} %)"]
-        fewer = under["braking actions"] < over["braking actions"]
-        longer = under["mean braking time [s]"] > over["mean braking time [s]"]
+        fewer = under["braking_actions"] < over["braking_actions"]
+        longer = under["mean_braking_time_s"] > over["mean_braking_time_s"]
         under_vs_over[f"{pct} %"] = {"fewer_actions": bool(fewer), "longer_mean_braking": bool(longer),
                                      "thesis_claim_holds": bool(fewer and longer)}
     summary = {
@@ -238,17 +252,14 @@ def delay_compensation(runs: int, seed: int) -> ExperimentResult:
         "under_vs_over": under_vs_over,
         "under_vs_over_note": _under_vs_over_note(under_vs_over),
     }
-    columns = ["case", "delay [s]", "compensation [s]", "prediction", "mean |l| [m]", "mean |l| [m] std",
-               "max |l| [m]", "max |l| [m] std", "braking actions", "braking actions std", "braking time [s]",
-               "mean braking time [s]", "mean |e_theta| [deg]", "mean |e_theta| [deg] std"]
     shown = ("ideal", "delayed", "compensated")
 
     def figure():
         from ..viz.experiments import plot_trajectories_with_excerpt
         return plot_trajectories_with_excerpt(path, {n: results[n].walker(0) for n in shown}, excerpt_m=8.0)
 
-    return ExperimentResult("delay-compensation", "Ideal, delayed (100 ms) and compensated braking", rows, columns,
-                            summary, {"trajectories": figure})
+    return ExperimentResult("delay-compensation", "Ideal, delayed (100 ms) and compensated braking", rows,
+                            DELAY_COMPENSATION_COLUMNS, summary, {"trajectories": figure})
 
 
 # ------------------------------------------------------------------ guidance comparison
@@ -256,12 +267,12 @@ def delay_compensation(runs: int, seed: int) -> ExperimentResult:
 LAB_ROUTES = (("home", 0.0, "corner_ne"), ("corner_se", math.pi, "corner_nw"), ("corner_nw", 0.0, "corner_se"))
 #: Table 5.3 of the thesis (experiments with older adults).
 TABLE_5_3 = {
-    "braking": {"mean |l_y| [m]": 0.24, "std |l_y| [m]": 0.10, "brakes interventions": 20.30,
-                "brakes active [%]": 21.22},
-    "haptic": {"mean |l_y| [m]": 0.59, "std |l_y| [m]": 0.27, "bracelets interventions": 7.0,
-               "bracelets active [%]": 45.95},
-    "braking_haptic": {"mean |l_y| [m]": 0.25, "std |l_y| [m]": 0.06, "brakes interventions": 10.67,
-                       "bracelets interventions": 8.35, "brakes active [%]": 12.59, "bracelets active [%]": 24.71},
+    "braking": {"mean_abs_l_y_m": 0.24, "std_abs_l_y_m": 0.10, "brakes_interventions": 20.30,
+                "brakes_active_percent": 21.22},
+    "haptic": {"mean_abs_l_y_m": 0.59, "std_abs_l_y_m": 0.27, "bracelets_interventions": 7.0,
+               "bracelets_active_percent": 45.95},
+    "braking_haptic": {"mean_abs_l_y_m": 0.25, "std_abs_l_y_m": 0.06, "brakes_interventions": 10.67,
+                       "bracelets_interventions": 8.35, "brakes_active_percent": 12.59, "bracelets_active_percent": 24.71},
 }
 #: The simulated participants: drifting walkers who respond to the bracelets, with a
 #: population spread of 30 % on reaction time, turn rate, drift and probabilities, and
@@ -318,10 +329,10 @@ def adaptive_guidance_strategies() -> dict[str, Any]:
 
 
 #: Columns of the fixed-versus-adaptive comparison of the summary (row column -> key).
-ADAPTIVE_COLUMNS = {"runs with contact [%]": "contacts_percent", "mean |l_y| [m]": "mean_abs_l_y_m",
-                    "brakes interventions": "brakes_actions", "bracelets interventions": "bracelets_actions",
-                    "brakes active [%]": "brakes_active_percent", "bracelets active [%]": "bracelets_active_percent",
-                    "min clearance [m]": "min_clearance_m"}
+ADAPTIVE_COLUMNS = {"runs_with_contact_percent": "contacts_percent", "mean_abs_l_y_m": "mean_abs_l_y_m",
+                    "brakes_interventions": "brakes_actions", "bracelets_interventions": "bracelets_actions",
+                    "brakes_active_percent": "brakes_active_percent", "bracelets_active_percent": "bracelets_active_percent",
+                    "min_clearance_m": "min_clearance_m"}
 
 
 def bracelet_lead_times(log: dict[str, Any]) -> tuple[FloatArray, int]:
@@ -386,7 +397,7 @@ def lead_time_summary(leads: FloatArray, without: int, reaction: float, row_inte
 #: The fitted turn rate [deg/s], its growth [deg/s^2] and lean [deg/s] (:data:`FITTED_HAPTIC_RESPONSE`).
 FIT_TURN_RATE_DPS, FIT_GROWTH_DPS2, FIT_LEAN_DPS = 45.0, 0.0, 34.5
 #: The row of Table 5.3 the haptic user is fitted to, and the targets of the fit.
-HAPTIC_FIT_TARGETS = {k: TABLE_5_3["haptic"][k] for k in ("mean |l_y| [m]", "std |l_y| [m]", "bracelets active [%]")}
+HAPTIC_FIT_TARGETS = {k: TABLE_5_3["haptic"][k] for k in ("mean_abs_l_y_m", "std_abs_l_y_m", "bracelets_active_percent")}
 #: Participants of the thesis's second study (Table 5.2: 6 males, 9 females), who ran Table 5.3.
 TABLE_5_3_PARTICIPANTS = 15
 #: Standard errors of the thesis's haptic-only estimates, from the spread Table 5.3 gives
@@ -395,9 +406,9 @@ TABLE_5_3_PARTICIPANTS = 15
 #: (normal approximation). The fit weighs each target by it, and a fitted quantity counts
 #: as reproduced within two of them (the thesis's own 95 % uncertainty).
 HAPTIC_FIT_STANDARD_ERRORS = {
-    "mean |l_y| [m]": TABLE_5_3["haptic"]["std |l_y| [m]"] / math.sqrt(TABLE_5_3_PARTICIPANTS),
-    "std |l_y| [m]": TABLE_5_3["haptic"]["std |l_y| [m]"] / math.sqrt(2.0 * (TABLE_5_3_PARTICIPANTS - 1)),
-    "bracelets active [%]": 18.60 / math.sqrt(TABLE_5_3_PARTICIPANTS)}
+    "mean_abs_l_y_m": TABLE_5_3["haptic"]["std_abs_l_y_m"] / math.sqrt(TABLE_5_3_PARTICIPANTS),
+    "std_abs_l_y_m": TABLE_5_3["haptic"]["std_abs_l_y_m"] / math.sqrt(2.0 * (TABLE_5_3_PARTICIPANTS - 1)),
+    "bracelets_active_percent": 18.60 / math.sqrt(TABLE_5_3_PARTICIPANTS)}
 #: A fitted quantity is reproduced when within this many standard errors of the thesis's.
 HAPTIC_FIT_TOLERANCE_SE = 2.0
 #: The fitted parameters of :class:`~sharewalk.users.haptic.HapticResponse`, each with its
@@ -426,11 +437,14 @@ def participants(haptic: HapticResponse = FITTED_HAPTIC_RESPONSE) -> HapticRespo
 
 
 def guidance_runs(names: list[str], steering: Any, speed: Any, runs: int, seed: int, *, routes: Any = None,
-                  world: Any = None, on_result: Any = None, keep_log: bool = True) -> dict[str, list[dict[str, Any]]]:
+                  world: Any = None, on_result: Any = None, keep_log: bool = True,
+                  progress: Progress = NO_PROGRESS) -> dict[str, list[dict[str, Any]]]:
     """Every guidance of ``names`` (:func:`guidance_strategies`, or the adaptive ones) on
     every lab route with ``runs`` users of ``steering`` and ``speed``; the per-walker
     metrics per strategy. ``on_result(name, label, result)`` sees each batch;
-    ``keep_log=False`` keeps no per-step log (metrics only)."""
+    ``keep_log=False`` keeps no per-step log (metrics only). Each batch reports to
+    ``progress``; the caller has declared them (``len(names) * len(routes) * runs``
+    walker-runs)."""
     from ..sim.world import World
 
     if routes is None:
@@ -445,7 +459,7 @@ def guidance_runs(names: list[str], steering: Any, speed: Any, runs: int, seed: 
                                  np.tile(pose, (runs, 1)),
                                  SimSettings(duration=60.0, actuation_delay=DELAY_S, stop_on_collision=False),
                                  seed=seed, world=world, info={"strategy": name, "route": label},
-                                 keep_log=keep_log)
+                                 keep_log=keep_log, progress=progress.simulation(runs))
             per[name].extend(r.per_walker)
             if on_result is not None:
                 on_result(name, label, r)
@@ -455,17 +469,17 @@ def guidance_runs(names: list[str], steering: Any, speed: Any, runs: int, seed: 
 def guidance_row(name: str, ms: list[dict[str, Any]]) -> dict[str, Any]:
     """The Table 5.3 columns (and the safety ones) of one strategy's runs."""
     row: dict[str, Any] = {"strategy": name}
-    for column, key, scale in (("mean |l_y| [m]", "mean_abs_lateral_error_m", 1.0),
-                               ("brakes interventions", "braking_actions", 1.0),
-                               ("bracelets interventions", "haptic_activations", 1.0),
-                               ("brakes active [%]", "brake_time_fraction", 100.0),
-                               ("bracelets active [%]", "haptic_time_fraction", 100.0)):
+    for column, key, scale in (("mean_abs_l_y_m", "mean_abs_lateral_error_m", 1.0),
+                               ("brakes_interventions", "braking_actions", 1.0),
+                               ("bracelets_interventions", "haptic_activations", 1.0),
+                               ("brakes_active_percent", "brake_time_fraction", 100.0),
+                               ("bracelets_active_percent", "haptic_time_fraction", 100.0)):
         values = [scale * m.get(key, 0.0) for m in ms]
-        row[column], row[column + " std"] = mean_std(values)
-    row["std |l_y| [m]"] = row.pop("mean |l_y| [m] std")
-    row["runs with contact [%]"] = 100.0 * float(np.mean([m["collisions"] > 0 for m in ms]))
-    row["min clearance [m]"] = float(np.mean([m["min_clearance_m"] for m in ms]))
-    row["completed [%]"] = 100.0 * float(np.mean([m["completed"] for m in ms]))
+        row[column], row[std_column(column)] = mean_std(values)
+    row["std_abs_l_y_m"] = row.pop("mean_abs_l_y_std_m")
+    row["runs_with_contact_percent"] = 100.0 * float(np.mean([m["collisions"] > 0 for m in ms]))
+    row["min_clearance_m"] = float(np.mean([m["min_clearance_m"] for m in ms]))
+    row["completed_percent"] = 100.0 * float(np.mean([m["completed"] for m in ms]))
     return row
 
 
@@ -488,7 +502,8 @@ HAPTIC_FIT_GRID = {"turn_rate": tuple(math.radians(v) for v in (30.0, 45.0, 60.0
 
 
 def fit_haptic_user(users: int = 20, seed: int = FIT_SEED, start: HapticResponse = HAPTIC_FIT_START,
-                    grid: dict[str, tuple[float, ...]] | None = None, refine_evaluations: int = 25) -> dict[str, Any]:
+                    grid: dict[str, tuple[float, ...]] | None = None, refine_evaluations: int = 25,
+                    progress: Progress = NO_PROGRESS) -> dict[str, Any]:
     """Fit :data:`HAPTIC_FIT_BOUNDS` of the haptic user to the haptic-only row of Table 5.3
     (:data:`HAPTIC_FIT_TARGETS`, loss :func:`haptic_fit_loss`), on ``users`` users per lab
     route drawn from root seed ``seed``, with common random numbers (the same users at
@@ -497,7 +512,8 @@ def fit_haptic_user(users: int = 20, seed: int = FIT_SEED, start: HapticResponse
     ``grid`` (:data:`HAPTIC_FIT_GRID`), then Nelder-Mead from the best one, on the
     parameters scaled to [0, 1] within their bounds (clipped), a simplex of 0.1, at most
     ``refine_evaluations`` evaluations. Returns the best :class:`HapticResponse` evaluated,
-    its row on the fit's users, the loss and every evaluation."""
+    its row on the fit's users, the loss and every evaluation. ``progress`` is told of the
+    most evaluations at the start, and of those Nelder-Mead did not need at the end."""
     import dataclasses
     import itertools
 
@@ -511,6 +527,10 @@ def fit_haptic_user(users: int = 20, seed: int = FIT_SEED, start: HapticResponse
     lo = np.array([HAPTIC_FIT_BOUNDS[n][0] for n in names])
     hi = np.array([HAPTIC_FIT_BOUNDS[n][1] for n in names])
     evaluations: list[dict[str, Any]] = []
+    points = list(itertools.product(*((grid or HAPTIC_FIT_GRID)[n] for n in names)))
+    per_evaluation = users * len(routes)
+    expected = [len(points) + max(refine_evaluations, 0)]
+    progress.expect(expected[0] * per_evaluation)
 
     def response(u: FloatArray) -> HapticResponse:
         values = lo + np.clip(u, 0.0, 1.0) * (hi - lo)
@@ -518,15 +538,17 @@ def fit_haptic_user(users: int = 20, seed: int = FIT_SEED, start: HapticResponse
 
     def loss(u: FloatArray, stage: str) -> float:
         h = response(u)
+        if len(evaluations) >= expected[0]:  # Nelder-Mead may pass maxfev within its last iteration
+            expected[0] += 1
+            progress.expect(per_evaluation)
         per = guidance_runs(["haptic"], participants(h), LAB_SPEED, users, seed, routes=routes, world=world,
-                            keep_log=False)
+                            keep_log=False, progress=progress)
         row = guidance_row("haptic", per["haptic"])
         value = haptic_fit_loss(row)
         evaluations.append({"stage": stage, **{n: float(getattr(h, n)) for n in names}, "loss": value,
                             **{k: row[k] for k in HAPTIC_FIT_TARGETS}})
         return value
 
-    points = list(itertools.product(*((grid or HAPTIC_FIT_GRID)[n] for n in names)))
     for point in points:
         loss((np.array(point) - lo) / (hi - lo), "grid")
     best_grid = min(evaluations, key=lambda e: e["loss"])
@@ -536,6 +558,7 @@ def fit_haptic_user(users: int = 20, seed: int = FIT_SEED, start: HapticResponse
                                     for i in range(len(names))])
         minimize(loss, u0, args=("refine",), method="Nelder-Mead",
                  options={"maxfev": refine_evaluations, "initial_simplex": simplex})
+    progress.cancel((expected[0] - len(evaluations)) * per_evaluation)  # Nelder-Mead converged sooner
     best = min(evaluations, key=lambda e: e["loss"])
     fitted = dataclasses.replace(start, **{n: best[n] for n in names})
     return {"fitted": fitted, "loss": best["loss"], "row": {k: best[k] for k in HAPTIC_FIT_TARGETS},
@@ -543,11 +566,19 @@ def fit_haptic_user(users: int = 20, seed: int = FIT_SEED, start: HapticResponse
             "parameters": {n: best[n] for n in names}}
 
 
+#: The table of ``guidance-comparison``.
+GUIDANCE_COMPARISON_COLUMNS = [
+    "strategy", "mean_abs_l_y_m", "std_abs_l_y_m", "brakes_interventions", "brakes_interventions_std",
+    "bracelets_interventions", "bracelets_interventions_std", "brakes_active_percent", "brakes_active_std_percent",
+    "bracelets_active_percent", "bracelets_active_std_percent", "runs_with_contact_percent", "min_clearance_m",
+    "completed_percent"]
+
+
 @register("guidance-comparison", "Braking, haptic and combined guidance in the lab arena (Table 5.3, Fig 5.17)",
           "Table 5.3 and Fig 5.17", default_runs=30,
-          options={"user": participants, "speed": lambda: LAB_SPEED})
+          options={"user": participants, "speed": lambda: LAB_SPEED}, columns=GUIDANCE_COMPARISON_COLUMNS)
 def guidance_comparison(runs: int, seed: int, user: HapticResponsiveSteering | None = None,
-                        speed: OscillatingSpeed | None = None) -> ExperimentResult:
+                        speed: OscillatingSpeed | None = None, progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """``runs`` simulated users, each on every lab route with each guidance; user ``i`` is
     the same person (same traits, same noise) in every run, so the comparison is paired.
     The users are the fitted population (:data:`FITTED_HAPTIC_RESPONSE`, issue 13 part 2)
@@ -568,6 +599,8 @@ def guidance_comparison(runs: int, seed: int, user: HapticResponsiveSteering | N
     from ..control.guidance import adaptive_threshold_scale
     from ..sim.world import World, clearance_profile
 
+    strategies = [*guidance_strategies(), *adaptive_guidance_strategies()]
+    progress.expect(len(strategies) * len(LAB_ROUTES) * runs)
     steering = user if user is not None else participants()
     pace = speed if speed is not None else LAB_SPEED
     lab, routes = lab_routes()
@@ -602,16 +635,16 @@ def guidance_comparison(runs: int, seed: int, user: HapticResponsiveSteering | N
             flips[0] += counted
             flips[1] += flipped
 
-    per = guidance_runs([*guidance_strategies(), *adaptive_guidance_strategies()], steering, pace, runs, seed,
-                        routes=routes, world=world, on_result=seen)
+    per = guidance_runs(strategies, steering, pace, runs, seed, routes=routes, world=world, on_result=seen,
+                        progress=progress)
     rows = [guidance_row(name, ms) for name, ms in per.items()]
     by = {r["strategy"]: r for r in rows}
     summary = {
         "users": runs, "routes": [r[0] for r in routes], "runs_per_strategy": runs * len(routes),
-        "combined_vs_braking_lateral_ratio": by["braking_haptic"]["mean |l_y| [m]"] / by["braking"]["mean |l_y| [m]"],
-        "combined_vs_haptic_lateral_ratio": by["braking_haptic"]["mean |l_y| [m]"] / by["haptic"]["mean |l_y| [m]"],
-        "combined_vs_braking_brake_ratio": (by["braking_haptic"]["brakes interventions"]
-                                            / max(by["braking"]["brakes interventions"], 1e-12)),
+        "combined_vs_braking_lateral_ratio": by["braking_haptic"]["mean_abs_l_y_m"] / by["braking"]["mean_abs_l_y_m"],
+        "combined_vs_haptic_lateral_ratio": by["braking_haptic"]["mean_abs_l_y_m"] / by["haptic"]["mean_abs_l_y_m"],
+        "combined_vs_braking_brake_ratio": (by["braking_haptic"]["brakes_interventions"]
+                                            / max(by["braking"]["brakes_interventions"], 1e-12)),
         "thesis_table_5_3": TABLE_5_3,
         "user_population": {"drift_sigma_radps": steering.sigma, "drift_tau_s": steering.tau,
                             **{k: getattr(steering.haptic, k) for k in ("reaction", "release_reaction", "turn_rate",
@@ -637,35 +670,38 @@ def guidance_comparison(runs: int, seed: int, user: HapticResponsiveSteering | N
                for variant, row_name in (("fixed", name), ("adaptive", name + ADAPTIVE_SUFFIX))}
         for name in guidance_strategies()}
     summary["adaptive_fewer_contacts"] = {
-        name: bool(by[name + ADAPTIVE_SUFFIX]["runs with contact [%]"] < by[name]["runs with contact [%]"])
+        name: bool(by[name + ADAPTIVE_SUFFIX]["runs_with_contact_percent"] < by[name]["runs_with_contact_percent"])
         for name in guidance_strategies()}
     summary["adaptive_thresholds"] = {"lateral_margin_m": defaults.lateral_margin,
                                       "floor_deg": math.degrees(defaults.adaptive_floor),
                                       "approach_gain_per_m": defaults.approach_gain, "clearance_spacing_m": 0.1,
                                       "routes": route_clearance}
-    columns = ["strategy", "mean |l_y| [m]", "std |l_y| [m]", "brakes interventions", "brakes interventions std",
-               "bracelets interventions", "bracelets interventions std", "brakes active [%]", "brakes active [%] std",
-               "bracelets active [%]", "bracelets active [%] std", "runs with contact [%]", "min clearance [m]",
-               "completed [%]"]
     names = list(per)
 
     def bars():
         from ..viz.experiments import plot_guidance_bars
-        return plot_guidance_bars(rows, names)
+        # the figure reads the devices' columns by their printed names ("brakes interventions", "brakes active [%]")
+        printed = [{"strategy": r["strategy"],
+                    **{f"{device} {label}{std}": r[f"{device}_{column}"]
+                       for device in ("brakes", "bracelets")
+                       for label, column in (("interventions", "interventions"), ("active [%]", "active_percent"))
+                       for std in ("", " std")}} for r in rows]
+        return plot_guidance_bars(printed, names)
 
     def trajectories():
         from ..viz.plots import plot_trajectory
         return plot_trajectory([examples[n] for n in names], names, walkers=4)
 
     return ExperimentResult("guidance-comparison", "Braking, haptic and combined guidance (simulated participants)",
-                            rows, columns, summary, {"interventions": bars, "trajectories": trajectories})
+                            rows, GUIDANCE_COMPARISON_COLUMNS, summary, {"interventions": bars,
+                                                                         "trajectories": trajectories})
 
 
 #: The Table 5.3 columns compared, per strategy.
-TABLE_5_3_COLUMNS = {"braking": ("mean |l_y| [m]", "std |l_y| [m]", "brakes interventions", "brakes active [%]"),
-                     "haptic": ("mean |l_y| [m]", "std |l_y| [m]", "bracelets interventions", "bracelets active [%]"),
-                     "braking_haptic": ("mean |l_y| [m]", "std |l_y| [m]", "brakes interventions",
-                                        "bracelets interventions", "brakes active [%]", "bracelets active [%]")}
+TABLE_5_3_COLUMNS = {"braking": ("mean_abs_l_y_m", "std_abs_l_y_m", "brakes_interventions", "brakes_active_percent"),
+                     "haptic": ("mean_abs_l_y_m", "std_abs_l_y_m", "bracelets_interventions", "bracelets_active_percent"),
+                     "braking_haptic": ("mean_abs_l_y_m", "std_abs_l_y_m", "brakes_interventions",
+                                        "bracelets_interventions", "brakes_active_percent", "bracelets_active_percent")}
 
 
 def relative_error(value: float, reference: float) -> float:
@@ -683,10 +719,10 @@ def _haptic_fit_note(summary: dict[str, Any]) -> str:
             f"of the thesis's haptic row except for {missed}: no turn rate, growth or lean brings the bracelets' "
             "active time below about 50 % on the lab routes (the person knows the path only through the cues and "
             "meets every bend late), so the chi-square fit trades the mean |l_y| for it. Predicted without "
-            f"refitting: braking-only |l_y| {pred['braking']['mean |l_y| [m]']['simulated']:.2f} m (thesis 0.24) but "
-            f"brakes active {pred['braking']['brakes active [%]']['simulated']:.1f} % (thesis 21.2); combined "
-            f"brakes active {pred['braking_haptic']['brakes active [%]']['simulated']:.1f} % and bracelets active "
-            f"{pred['braking_haptic']['bracelets active [%]']['simulated']:.1f} % (thesis 12.6 and 24.7), but the "
+            f"refitting: braking-only |l_y| {pred['braking']['mean_abs_l_y_m']['simulated']:.2f} m (thesis 0.24) but "
+            f"brakes active {pred['braking']['brakes_active_percent']['simulated']:.1f} % (thesis 21.2); combined "
+            f"brakes active {pred['braking_haptic']['brakes_active_percent']['simulated']:.1f} % and bracelets active "
+            f"{pred['braking_haptic']['bracelets_active_percent']['simulated']:.1f} % (thesis 12.6 and 24.7), but the "
             f"combined guidance brakes {ratio['fitted']:.2f} times as often as braking alone (thesis "
             f"{ratio['thesis']:.2f}): the fitted users' bracelet turns are brisk (45 deg/s and a lean), so their cue "
             "cycles are shorter, and most brakes come just after the bracelets' side flipped, i.e. after a turn "
@@ -695,30 +731,39 @@ def _haptic_fit_note(summary: dict[str, Any]) -> str:
             "compare.")
 
 
+#: The table of ``haptic-user-fit``.
+HAPTIC_USER_FIT_COLUMNS = ["strategy", "user", "mean_abs_l_y_m", "std_abs_l_y_m", "brakes_interventions",
+                           "bracelets_interventions", "brakes_active_percent", "bracelets_active_percent",
+                           "completed_percent"]
+
+
 @register("haptic-user-fit", "The haptic user fitted to Table 5.3's haptic-only row, predicting the braking and "
-          "combined rows", "Table 5.3", default_runs=30)
+          "combined rows", "Table 5.3", default_runs=30, columns=HAPTIC_USER_FIT_COLUMNS)
 def haptic_user_fit(runs: int, seed: int, fit_users: int = 20, refine_evaluations: int = 25,
-                    grid: dict[str, tuple[float, ...]] | None = None) -> ExperimentResult:
+                    grid: dict[str, tuple[float, ...]] | None = None,
+                    progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """Issue 13 part 2: fit the haptic user (:func:`fit_haptic_user`) to the haptic-only
     row of Table 5.3 on ``fit_users`` users per route of root seed ``FIT_SEED + seed``, then
     run the three guidances with ``runs`` held-out users per route (root seed
     ``HELD_OUT_SEED + seed``): the haptic row tests the fit, the braking and combined rows
     are predictions (nothing refitted). The original user (constant 25 deg/s turns) runs
     on the same held-out users for comparison."""
-    fit = fit_haptic_user(users=fit_users, seed=FIT_SEED + seed, grid=grid, refine_evaluations=refine_evaluations)
+    progress.expect(2 * len(guidance_strategies()) * len(LAB_ROUTES) * runs)  # the held-out runs, two user kinds
+    fit = fit_haptic_user(users=fit_users, seed=FIT_SEED + seed, grid=grid, refine_evaluations=refine_evaluations,
+                          progress=progress)
     fitted: HapticResponse = fit["fitted"]
     users = {"original": participants(HapticResponse(spread=0.3)), "fitted": participants(fitted)}
     held: dict[str, dict[str, dict[str, Any]]] = {}
     for who, steering in users.items():
         per = guidance_runs(list(guidance_strategies()), steering, LAB_SPEED, runs, HELD_OUT_SEED + seed,
-                            keep_log=False)
+                            keep_log=False, progress=progress)
         held[who] = {name: guidance_row(name, ms) for name, ms in per.items()}
     rows: list[dict[str, Any]] = []
     for name, columns in TABLE_5_3_COLUMNS.items():
         rows.append({"strategy": name, "user": "thesis (Table 5.3)", **TABLE_5_3[name]})
         for who in users:
             rows.append({"strategy": name, "user": who, **{c: held[who][name][c] for c in columns},
-                         "completed [%]": held[who][name]["completed [%]"]})
+                         "completed_percent": held[who][name]["completed_percent"]})
     haptic = held["fitted"]["haptic"]
     errors = {k: relative_error(haptic[k], v) for k, v in HAPTIC_FIT_TARGETS.items()}
     z = haptic_fit_z(haptic)
@@ -744,22 +789,19 @@ def haptic_user_fit(runs: int, seed: int, fit_users: int = 20, refine_evaluation
         "not_reproduced": [k for k, ok in within.items() if not ok],
         "predictions": predictions,
         "combined_vs_braking_brake_ratio": {
-            "fitted": held["fitted"]["braking_haptic"]["brakes interventions"]
-            / max(held["fitted"]["braking"]["brakes interventions"], 1e-12),
-            "original": held["original"]["braking_haptic"]["brakes interventions"]
-            / max(held["original"]["braking"]["brakes interventions"], 1e-12),
-            "thesis": TABLE_5_3["braking_haptic"]["brakes interventions"] / TABLE_5_3["braking"]["brakes interventions"]},
+            "fitted": held["fitted"]["braking_haptic"]["brakes_interventions"]
+            / max(held["fitted"]["braking"]["brakes_interventions"], 1e-12),
+            "original": held["original"]["braking_haptic"]["brakes_interventions"]
+            / max(held["original"]["braking"]["brakes_interventions"], 1e-12),
+            "thesis": TABLE_5_3["braking_haptic"]["brakes_interventions"] / TABLE_5_3["braking"]["brakes_interventions"]},
         "constants": {"FITTED_HAPTIC_RESPONSE": constants,
                       "largest_relative_difference": max(abs(fit["parameters"][n] - v) / max(abs(v), 1e-12)
                                                          for n, v in constants.items())},
     }
     summary["thesis_note"] = _haptic_fit_note(summary)
-    columns = ["strategy", "user", "mean |l_y| [m]", "std |l_y| [m]", "brakes interventions",
-               "bracelets interventions", "brakes active [%]", "bracelets active [%]", "completed [%]"]
-
     def convergence():
         from ..viz.experiments import plot_fit_evaluations
         return plot_fit_evaluations(fit["evaluations"], HAPTIC_FIT_TARGETS)
 
     return ExperimentResult("haptic-user-fit", "Haptic user fitted to Table 5.3 (haptic only), predicting the "
-                            "other rows", rows, columns, summary, {"fit": convergence})
+                            "other rows", rows, HAPTIC_USER_FIT_COLUMNS, summary, {"fit": convergence})

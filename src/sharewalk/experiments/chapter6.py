@@ -25,8 +25,8 @@ from ..sim.world import World, clearance_profile
 from ..users.speed import ConstantSpeed, OscillatingSpeed
 from ..users.steering import DriftSteering, FollowSteering, PersistentSteering
 from ..users.user import SimulatedUser
-from .base import ExperimentResult, register
-from .chapter5 import LAB_SPEED, lab_routes, mean_std
+from .base import NO_PROGRESS, ExperimentResult, Progress, register, std_column
+from .chapter5 import LAB_ROUTES, LAB_SPEED, lab_routes, mean_std
 
 D = math.radians
 
@@ -48,7 +48,7 @@ STEADY_AFTER_S = 30.0
 #: its user in the ``passivity-users`` summary: the encoders' noise (0.0063 m/s at the
 #: rim, three sigma 2.7 % of a 0.7 m/s pace) stays below it. (In the first motor time
 #: constants of a window the wheels still follow the user's own turning, whose outer
-#: wheel is faster than the user: ``worst measured wheel ratio`` includes those steps.)
+#: wheel is faster than the user: ``worst_measured_wheel_ratio`` includes those steps.)
 TRUE_PACE_TOLERANCE = 0.05
 
 
@@ -96,9 +96,15 @@ def steady_mean(result: Result, after: float, key: str) -> list[float]:
     return out
 
 
+#: The table of ``passivity-controllers``.
+PASSIVITY_CONTROLLERS_COLUMNS = ["controller", "steady_abs_l_y_m", "steady_abs_l_y_std_m", "max_steady_abs_l_y_m",
+                                 "steady_abs_e_theta_deg", "progress_m", "robot_in_control_percent", "robot_windows"]
+
+
 @register("passivity-controllers", "Law (6.2), hysteresis (6.3) and simulated passivity (6.11) (Fig 6.5)",
-          "Fig 6.5", default_runs=5)
-def passivity_controllers(runs: int, seed: int, duration: float = 60.0) -> ExperimentResult:
+          "Fig 6.5", default_runs=5, columns=PASSIVITY_CONTROLLERS_COLUMNS)
+def passivity_controllers(runs: int, seed: int, duration: float = 60.0,
+                          progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """§6.6: v_user = 1 m/s from (5 m, -5 m, 0) on the diff-drive walker (encoder noise,
     motor lag); the user keeps the walker's last turning rate (``persistent``), i.e.
     ``omega_user`` equals the last ``omega*``. ``runs`` noise seeds per controller;
@@ -111,39 +117,39 @@ def passivity_controllers(runs: int, seed: int, duration: float = 60.0) -> Exper
     after = min(STEADY_AFTER_S, duration / 2)
     results: dict[str, Result] = {}
     rows = []
-    for name, controller in fig_6_5_controllers(path, walker.geometry).items():
+    controllers = fig_6_5_controllers(path, walker.geometry)
+    progress.expect(len(controllers) * runs)
+    for name, controller in controllers.items():
         r = simulate_walkers(path, walker, user, controller, np.tile(FIG_6_5_POSE, (runs, 1)),
                              SimSettings(duration=duration, stop_at_path_end=False), seed=seed,
-                             info={"strategy": name})
+                             info={"strategy": name}, progress=progress.simulation(runs))
         results[name] = r
         steady = steady_mean(r, after, "distance")
         m, s = mean_std(steady)
-        progress = [float(r.log["s"][r.log["active"][:, i] > 0.5, i][-1]) for i in range(r.batch)]
-        rows.append({"controller": name, "steady |l_y| [m]": m, "steady |l_y| std": s,
-                     "max steady |l_y| [m]": float(np.max(steady)),
-                     "steady |e_theta| [deg]": float(np.degrees(np.mean(steady_mean(r, after, "e_theta")))),
-                     "progress [m]": float(np.mean(progress)),
-                     "robot in control [%]": 100.0 * r.metrics["robot_authority_fraction"],
-                     "robot windows": r.metrics.get("robot_windows", r.metrics["interventions"])})
-    steady_means = [row["steady |l_y| [m]"] for row in rows]
+        reached = [float(r.log["s"][r.log["active"][:, i] > 0.5, i][-1]) for i in range(r.batch)]
+        rows.append({"controller": name, "steady_abs_l_y_m": m, "steady_abs_l_y_std_m": s,
+                     "max_steady_abs_l_y_m": float(np.max(steady)),
+                     "steady_abs_e_theta_deg": float(np.degrees(np.mean(steady_mean(r, after, "e_theta")))),
+                     "progress_m": float(np.mean(reached)),
+                     "robot_in_control_percent": 100.0 * r.metrics["robot_authority_fraction"],
+                     "robot_windows": r.metrics.get("robot_windows", r.metrics["interventions"])})
+    steady_means = [row["steady_abs_l_y_m"] for row in rows]
     summary = {
         "ordering_1_lt_2_lt_3": bool(steady_means[0] < steady_means[1] < steady_means[2]),
-        "all_bounded": bool(all(row["max steady |l_y| [m]"] < 1.0 for row in rows)),
+        "all_bounded": bool(all(row["max_steady_abs_l_y_m"] < 1.0 for row in rows)),
         "path_length_m": path.length,
         "steady_after_s": after,
         "path_waypoints_m": [list(p) for p in FIG_6_5_WAYPOINTS],
         "initial_pose": list(FIG_6_5_POSE),
         "v_user_mps": 1.0,
     }
-    columns = ["controller", "steady |l_y| [m]", "steady |l_y| std", "max steady |l_y| [m]", "steady |e_theta| [deg]",
-               "progress [m]", "robot in control [%]", "robot windows"]
 
     def figure():
         from ..viz.experiments import plot_overlaid_trajectories
         return plot_overlaid_trajectories(path, {n: r.walker(0) for n, r in results.items()}, start=FIG_6_5_POSE)
 
-    return ExperimentResult("passivity-controllers", "Three controllers of §6.6 (Fig 6.5)", rows, columns, summary,
-                            {"trajectories": figure})
+    return ExperimentResult("passivity-controllers", "Three controllers of §6.6 (Fig 6.5)", rows,
+                            PASSIVITY_CONTROLLERS_COLUMNS, summary, {"trajectories": figure})
 
 
 #: Suffix of the rows whose users walk with thresholds that adapt to free space (issue 13 part 6).
@@ -151,9 +157,9 @@ ADAPTIVE_SUFFIX = ", adaptive thresholds"
 #: The user kinds of ``passivity-users`` that also run with adaptive thresholds.
 ADAPTIVE_USERS = ("drifting", "uncooperative")
 #: Columns of the fixed-versus-adaptive comparison of the summary (row column -> key).
-ADAPTIVE_COLUMNS = {"runs with contact [%]": "contacts_percent", "mean |l_y| [m]": "mean_abs_l_y_m",
-                    "robot in control [%]": "robot_in_control_percent", "robot windows": "robot_windows",
-                    "min clearance [m]": "min_clearance_m"}
+ADAPTIVE_COLUMNS = {"runs_with_contact_percent": "contacts_percent", "mean_abs_l_y_m": "mean_abs_l_y_m",
+                    "robot_in_control_percent": "robot_in_control_percent", "robot_windows": "robot_windows",
+                    "min_clearance_m": "min_clearance_m"}
 
 
 def passivity_users() -> dict[str, Any]:
@@ -167,9 +173,18 @@ def passivity_users() -> dict[str, Any]:
             "uncooperative": DriftSteering(sigma=0.1, bias=0.25)}
 
 
+#: The table of ``passivity-users``.
+PASSIVITY_USERS_COLUMNS = [
+    "user", "mean_abs_l_y_m", "mean_abs_l_y_std_m", "robot_in_control_percent", "robot_in_control_std_percent",
+    "robot_windows", "robot_windows_std", "worst_wheel_speed_ratio", "worst_measured_wheel_ratio",
+    "worst_settled_wheel_ratio", "mean_speed_ratio", "v_user_estimate_rmse_mps", "driven_while_standing_m",
+    "runs_with_contact_percent", "min_clearance_m", "completed_percent"]
+
+
 @register("passivity-users", "Simulated passivity with Table 6.2 over cooperative, drifting and uncooperative "
-          "users (Figs 6.6-6.8)", "Table 6.2, Figs 6.6-6.8", default_runs=10)
-def passivity_users_experiment(runs: int, seed: int, duration: float = 60.0) -> ExperimentResult:
+          "users (Figs 6.6-6.8)", "Table 6.2, Figs 6.6-6.8", default_runs=10, columns=PASSIVITY_USERS_COLUMNS)
+def passivity_users_experiment(runs: int, seed: int, duration: float = 60.0,
+                               progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """``runs`` simulated users of each kind on every lab route (§6.7: paths planned in
     the arena with three tables), the full automaton with the Table 6.2 parameters, a steady
     older adult's pace (:data:`PASSIVITY_SPEED`). A last row repeats the drifting users
@@ -185,6 +200,8 @@ def passivity_users_experiment(runs: int, seed: int, duration: float = 60.0) -> 
     ``adaptive_fewer_contacts`` says per kind whether the adaptive variant had strictly
     fewer runs with a contact, and ``adaptive_thresholds`` gives the routes' clearance and
     factor ``r(s)`` (with ``note``, the reason when nothing changed)."""
+    populations = len(passivity_users()) + len(ADAPTIVE_USERS) + 1  # the last: drifting users, chapter-5 pace
+    progress.expect(populations * len(LAB_ROUTES) * runs)
     lab, routes = lab_routes()
     world = World(lab.obstacle_polygons())
     walker = DiffDriveWalker()
@@ -214,7 +231,8 @@ def passivity_users_experiment(runs: int, seed: int, duration: float = 60.0) -> 
                                             wheel_radius=walker.geometry.wheel_radius)
             r = simulate_walkers(path, walker, SimulatedUser(path, pace, steering), controller,
                                  np.tile(pose, (runs, 1)), SimSettings(duration=duration, stop_on_collision=False),
-                                 seed=seed, world=world, info={"strategy": "simulated_passivity", "route": label})
+                                 seed=seed, world=world, info={"strategy": "simulated_passivity", "route": label},
+                                 progress=progress.simulation(runs))
             per.extend(r.per_walker)
             touching = (np.asarray(r.log["clearance"]) <= 0.0) & (np.asarray(r.log["active"]) > 0.5)
             contact_steps += int(touching.sum())
@@ -222,22 +240,22 @@ def passivity_users_experiment(runs: int, seed: int, duration: float = 60.0) -> 
             if label == routes[0][0] and pace is PASSIVITY_SPEED and kind in users:
                 examples[kind] = r
         row: dict[str, Any] = {"user": kind}
-        for column, key, scale in (("mean |l_y| [m]", "mean_abs_lateral_error_m", 1.0),
-                                   ("robot in control [%]", "robot_time_fraction", 100.0),
-                                   ("robot windows", "robot_windows", 1.0),
-                                   ("mean speed ratio", "mean_speed_ratio", 1.0),
-                                   ("v_user estimate rmse [m/s]", "speed_estimate_rmse_mps", 1.0)):
+        for column, key, scale in (("mean_abs_l_y_m", "mean_abs_lateral_error_m", 1.0),
+                                   ("robot_in_control_percent", "robot_time_fraction", 100.0),
+                                   ("robot_windows", "robot_windows", 1.0),
+                                   ("mean_speed_ratio", "mean_speed_ratio", 1.0),
+                                   ("v_user_estimate_rmse_mps", "speed_estimate_rmse_mps", 1.0)):
             vals = [scale * m[key] for m in per if m[key] is not None]  # None: no robot window
-            row[column], row[column + " std"] = mean_std(vals) if vals else (float("nan"), float("nan"))
-        for column, key in (("worst wheel speed ratio", "max_wheel_speed_ratio"),
-                            ("worst measured wheel ratio", "max_measured_wheel_speed_ratio"),
-                            ("worst settled wheel ratio", "max_settled_wheel_speed_ratio")):
+            row[column], row[std_column(column)] = mean_std(vals) if vals else (float("nan"), float("nan"))
+        for column, key in (("worst_wheel_speed_ratio", "max_wheel_speed_ratio"),
+                            ("worst_measured_wheel_ratio", "max_measured_wheel_speed_ratio"),
+                            ("worst_settled_wheel_ratio", "max_settled_wheel_speed_ratio")):
             vals = [m[key] for m in per if m[key] is not None]
             row[column] = float(max(vals)) if vals else float("nan")
-        row["driven while standing [m]"] = float(np.mean([m["robot_distance_user_still_m"] for m in per]))
-        row["runs with contact [%]"] = 100.0 * float(np.mean([m["collisions"] > 0 for m in per]))
-        row["min clearance [m]"] = float(np.mean([m["min_clearance_m"] for m in per]))
-        row["completed [%]"] = 100.0 * float(np.mean([m["completed"] for m in per]))
+        row["driven_while_standing_m"] = float(np.mean([m["robot_distance_user_still_m"] for m in per]))
+        row["runs_with_contact_percent"] = 100.0 * float(np.mean([m["collisions"] > 0 for m in per]))
+        row["min_clearance_m"] = float(np.mean([m["min_clearance_m"] for m in per]))
+        row["completed_percent"] = 100.0 * float(np.mean([m["completed"] for m in per]))
         row["_per"] = per
         row["_contact_steps"] = (contact_steps, robot_contact_steps)
         rows.append(row)
@@ -247,17 +265,17 @@ def passivity_users_experiment(runs: int, seed: int, duration: float = 60.0) -> 
     summary = {
         "users_per_kind": runs, "routes": [r[0] for r in routes],
         # the guarantee as the controller sees it: commanded wheel speeds over its estimate
-        "never_pulled": bool(all(not r["worst wheel speed ratio"] > 1.0 + 1e-9 for r in rows)),
+        "never_pulled": bool(all(not r["worst_wheel_speed_ratio"] > 1.0 + 1e-9 for r in rows)),
         # and as the person feels it: measured wheel speeds over their true pace
-        "worst_measured_ratio_steady_pace": _largest(r["worst measured wheel ratio"] for r in steady),
-        "worst_measured_ratio_chapter5_pace": _largest(r["worst measured wheel ratio"] for r in chapter5),
+        "worst_measured_ratio_steady_pace": _largest(r["worst_measured_wheel_ratio"] for r in steady),
+        "worst_measured_ratio_chapter5_pace": _largest(r["worst_measured_wheel_ratio"] for r in chapter5),
         # the robot's own doing: measured over true pace once the motors settled in a window
-        "worst_settled_ratio_steady_pace": _largest(r["worst settled wheel ratio"] for r in steady),
-        "worst_settled_ratio_chapter5_pace": _largest(r["worst settled wheel ratio"] for r in chapter5),
+        "worst_settled_ratio_steady_pace": _largest(r["worst_settled_wheel_ratio"] for r in steady),
+        "worst_settled_ratio_chapter5_pace": _largest(r["worst_settled_wheel_ratio"] for r in chapter5),
         "true_pace_tolerance": TRUE_PACE_TOLERANCE,
         "faster_than_the_user": [r["user"] for r in rows
-                                 if r["worst settled wheel ratio"] > 1.0 + TRUE_PACE_TOLERANCE],
-        "never_faster_than_the_user": bool(all(not r["worst settled wheel ratio"] > 1.0 + TRUE_PACE_TOLERANCE
+                                 if r["worst_settled_wheel_ratio"] > 1.0 + TRUE_PACE_TOLERANCE],
+        "never_faster_than_the_user": bool(all(not r["worst_settled_wheel_ratio"] > 1.0 + TRUE_PACE_TOLERANCE
                                                for r in rows)),
         "table_6_2": {"alpha": params.alpha, "Omega_radps": params.omega_threshold,
                       "theta_q1_deg": math.degrees(params.theta_q1), "theta_q2_deg": math.degrees(params.theta_q2),
@@ -274,7 +292,7 @@ def passivity_users_experiment(runs: int, seed: int, duration: float = 60.0) -> 
                for variant, row_name in (("fixed", kind), ("adaptive", kind + ADAPTIVE_SUFFIX))}
         for kind in ADAPTIVE_USERS}
     summary["adaptive_fewer_contacts"] = {
-        kind: bool(by[kind + ADAPTIVE_SUFFIX]["runs with contact [%]"] < by[kind]["runs with contact [%]"])
+        kind: bool(by[kind + ADAPTIVE_SUFFIX]["runs_with_contact_percent"] < by[kind]["runs_with_contact_percent"])
         for kind in ADAPTIVE_USERS}
     # the same people with the same noise: identical runs where r(s) = 1 along the whole route
     summary["adaptive_identical_to_fixed"] = {
@@ -286,11 +304,6 @@ def passivity_users_experiment(runs: int, seed: int, duration: float = 60.0) -> 
     summary["adaptive_thresholds"] = _adaptive_summary(adaptive, route_clearance, summary, walker.geometry)
     for row in rows:
         del row["_per"], row["_contact_steps"]
-    columns = ["user", "mean |l_y| [m]", "mean |l_y| [m] std", "robot in control [%]", "robot in control [%] std",
-               "robot windows", "robot windows std", "worst wheel speed ratio", "worst measured wheel ratio",
-               "worst settled wheel ratio",
-               "mean speed ratio", "v_user estimate rmse [m/s]", "driven while standing [m]", "runs with contact [%]",
-               "min clearance [m]", "completed [%]"]
     kinds = list(examples)
 
     def trajectories():
@@ -306,7 +319,8 @@ def passivity_users_experiment(runs: int, seed: int, duration: float = 60.0) -> 
         return plot_wheel_speeds([examples[k] for k in kinds], kinds, last=30.0)
 
     return ExperimentResult("passivity-users", "Simulated passivity over a population of simulated users", rows,
-                            columns, summary, {"trajectories": trajectories, "errors": errors, "wheels": wheels})
+                            PASSIVITY_USERS_COLUMNS, summary,
+                            {"trajectories": trajectories, "errors": errors, "wheels": wheels})
 
 
 def _same_metrics(a: list[dict[str, Any]], b: list[dict[str, Any]]) -> bool:

@@ -25,7 +25,7 @@ from ..sim.result import Result
 from ..users.speed import OscillatingSpeed, StopAndGo
 from ..users.steer_torque import SteerTorqueConstant, SteerTorqueCooperative, SteerTorqueStraighten
 from ..users.user import SimulatedUser
-from .base import ExperimentResult, register
+from .base import NO_PROGRESS, ExperimentResult, Progress, register
 
 D = math.radians
 
@@ -56,9 +56,15 @@ def _tail(w: dict[str, np.ndarray], key: str, seconds: float) -> np.ndarray:
     return w[key][t >= t[-1] - seconds] if len(t) else w[key]
 
 
+#: The table of ``stiffness-users``.
+STIFFNESS_USERS_COLUMNS = ["user", "mean_abs_l_y_m", "end_abs_l_y_m", "end_l_y_std_m", "end_abs_e_theta_deg",
+                           "rigid_time_percent", "rigid_activations", "max_v_after_handover", "mean_kappa_p",
+                           "end_kappa_p", "i_c_a2", "max_abs_phi_deg", "completed"]
+
+
 @register("stiffness-users", "Rigid and variable-stiffness steering with the users of §7.5 (Figs 7.7-7.8)",
-          "Figs 7.7-7.8", default_runs=1)
-def stiffness_users(runs: int, seed: int, duration: float = 40.0) -> ExperimentResult:
+          "Figs 7.7-7.8", default_runs=1, columns=STIFFNESS_USERS_COLUMNS)
+def stiffness_users(runs: int, seed: int, duration: float = 40.0, progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """§7.5: u_v of (7.13), kappa_x = 1, kappa_theta = 2, kappa_phi = 10, m_phi = 2,
     kappa_p_bar = 2.5, kappa_v_bar = 0.1, Theta = 70 deg, V_out = 0.75, V_in = 0.14 (the
     :class:`StiffnessParams` defaults); v(t) = 1 + 0.2 sin(0.6 pi t); start (13 m, -7 m,
@@ -72,10 +78,14 @@ def stiffness_users(runs: int, seed: int, duration: float = 40.0) -> ExperimentR
     params = StiffnessParams()
     results: dict[str, Result] = {}
     rows = []
-    for label, (steering, strategy) in section_7_5_users().items():
+    users = section_7_5_users()
+    batch = max(runs, 1)
+    progress.expect(len(users) * batch)
+    for label, (steering, strategy) in users.items():
         r = simulate_walkers(path, walker, SimulatedUser(path, SECTION_7_5_SPEED, steering),
-                             strategy(path, params, front_distance=d), np.tile(FIG_7_7_POSE, (max(runs, 1), 1)),
-                             SimSettings(duration=duration), seed=seed, info={"strategy": label})
+                             strategy(path, params, front_distance=d), np.tile(FIG_7_7_POSE, (batch, 1)),
+                             SimSettings(duration=duration), seed=seed, info={"strategy": label},
+                             progress=progress.simulation(batch))
         results[label] = r
         w, m = r.walker(0), r.per_walker[0]
         q = w["ctrl.q"]
@@ -83,27 +93,27 @@ def stiffness_users(runs: int, seed: int, duration: float = 40.0) -> ExperimentR
         after = w["ctrl.V"][first_handover:]
         rows.append({
             "user": label,
-            "mean |l_y| [m]": m["mean_abs_lateral_error_m"],
-            "end |l_y| [m]": float(np.mean(np.abs(_tail(w, "l_y", 10.0)))),
-            "end |l_y| std [m]": float(np.std(_tail(w, "l_y", 10.0))),
-            "end |e_theta| [deg]": float(np.degrees(np.mean(np.abs(_tail(w, "ctrl.e_theta", 10.0))))),
-            "rigid time [%]": 100.0 * m["rigid_time_fraction"],
-            "rigid activations": m["rigid_activations"],
-            "max V after hand-over": float(after.max()) if len(after) else float("nan"),
-            "mean kappa_p": m["mean_kappa_p"],
-            "end kappa_p": float(np.mean(_tail(w, "ctrl.kappa_p", 5.0))),
-            "I_c [A^-2]": m["cooperation_index_a2"],
-            "max |phi| [deg]": m["max_steering_deg"],
+            "mean_abs_l_y_m": m["mean_abs_lateral_error_m"],
+            "end_abs_l_y_m": float(np.mean(np.abs(_tail(w, "l_y", 10.0)))),
+            "end_l_y_std_m": float(np.std(_tail(w, "l_y", 10.0))),
+            "end_abs_e_theta_deg": float(np.degrees(np.mean(np.abs(_tail(w, "ctrl.e_theta", 10.0))))),
+            "rigid_time_percent": 100.0 * m["rigid_time_fraction"],
+            "rigid_activations": m["rigid_activations"],
+            "max_v_after_handover": float(after.max()) if len(after) else float("nan"),
+            "mean_kappa_p": m["mean_kappa_p"],
+            "end_kappa_p": float(np.mean(_tail(w, "ctrl.kappa_p", 5.0))),
+            "i_c_a2": m["cooperation_index_a2"],
+            "max_abs_phi_deg": m["max_steering_deg"],
             "completed": m["completed"],
         })
     by = {r["user"]: r for r in rows}
     unc = by["uncooperative"]
     summary = {
-        "rigid_follows_the_path": bool(by["rigid"]["end |l_y| [m]"] < 0.05),
-        "uncooperative_parallel": bool(unc["end |l_y| std [m]"] < 0.1 and unc["end |l_y| [m]"] > 0.1),
-        "uncooperative_single_rigid_phase": bool(unc["rigid activations"] <= 1),
-        "uncooperative_V_bounded": bool(unc["max V after hand-over"] < params.v_out),
-        "cooperative_kappa_p_to_zero": bool(by["cooperative"]["end kappa_p"] < 0.05),
+        "rigid_follows_the_path": bool(by["rigid"]["end_abs_l_y_m"] < 0.05),
+        "uncooperative_parallel": bool(unc["end_l_y_std_m"] < 0.1 and unc["end_abs_l_y_m"] > 0.1),
+        "uncooperative_single_rigid_phase": bool(unc["rigid_activations"] <= 1),
+        "uncooperative_V_bounded": bool(unc["max_v_after_handover"] < params.v_out),
+        "cooperative_kappa_p_to_zero": bool(by["cooperative"]["end_kappa_p"] < 0.05),
         "uncooperative_torque_nm": UNCOOPERATIVE_TORQUE,
         "path_waypoints_m": [list(p) for p in FIG_7_7_WAYPOINTS],
         "initial_pose_deg": [FIG_7_7_POSE[0], FIG_7_7_POSE[1], 80.0],
@@ -112,9 +122,6 @@ def stiffness_users(runs: int, seed: int, duration: float = 40.0) -> ExperimentR
                        "kappa_v_max": params.kappa_v_max, "Theta_deg": math.degrees(params.stiffness_theta),
                        "V_in": params.v_in, "V_out": params.v_out},
     }
-    columns = ["user", "mean |l_y| [m]", "end |l_y| [m]", "end |l_y| std [m]", "end |e_theta| [deg]",
-               "rigid time [%]", "rigid activations", "max V after hand-over", "mean kappa_p", "end kappa_p",
-               "I_c [A^-2]", "max |phi| [deg]", "completed"]
 
     def trajectories():
         from ..viz.experiments import plot_overlaid_trajectories
@@ -128,8 +135,9 @@ def stiffness_users(runs: int, seed: int, duration: float = 40.0) -> ExperimentR
         from ..viz.steering import plot_steering
         return plot_steering({n: r.walker(0) for n, r in results.items()})
 
-    return ExperimentResult("stiffness-users", "Variable stiffness with the simulated users of §7.5", rows, columns,
-                            summary, {"trajectories": trajectories, "kappa_p": stiffness, "steering": steering})
+    return ExperimentResult("stiffness-users", "Variable stiffness with the simulated users of §7.5", rows,
+                            STIFFNESS_USERS_COLUMNS, summary,
+                            {"trajectories": trajectories, "kappa_p": stiffness, "steering": steering})
 
 
 #: §7.6.1: a straight path, the user stops for 5 s and restarts.
@@ -176,22 +184,30 @@ def _singularity_row(w: dict[str, np.ndarray], stop: float) -> dict[str, Any]:
     after = (t >= t0 + stop) & (t < t0 + stop + 6.0)
     s = w["s"]
     row = {
-        "max |phi_ref| in the stop [deg]": float(np.degrees(np.max(np.abs(w["ctrl.phi_ref"][during])))),
-        "max |phi| in the stop [deg]": float(np.degrees(np.max(np.abs(w["phi"][during])))),
-        "max |l_y| after restart [m]": float(np.max(np.abs(w["l_y"][after]))),
-        "mean |l_y| after restart [m]": float(np.mean(np.abs(w["l_y"][after]))),
-        "max |e_theta| after restart [deg]": float(np.degrees(np.max(np.abs(w["e_theta"][after])))),
-        "backwards after restart [m]": float(max(0.0, s[after][0] - np.min(s[after]))) if after.any() else 0.0,
-        "l_y at the stop [m]": float(w["l_y"][during][0]),
-        "t stop [s]": t0,
+        "max_abs_phi_ref_in_stop_deg": float(np.degrees(np.max(np.abs(w["ctrl.phi_ref"][during])))),
+        "max_abs_phi_in_stop_deg": float(np.degrees(np.max(np.abs(w["phi"][during])))),
+        "max_abs_l_y_after_restart_m": float(np.max(np.abs(w["l_y"][after]))),
+        "mean_abs_l_y_after_restart_m": float(np.mean(np.abs(w["l_y"][after]))),
+        "max_abs_e_theta_after_restart_deg": float(np.degrees(np.max(np.abs(w["e_theta"][after])))),
+        "backwards_after_restart_m": float(max(0.0, s[after][0] - np.min(s[after]))) if after.any() else 0.0,
+        "l_y_at_stop_m": float(w["l_y"][during][0]),
+        "t_stop_s": t0,
     }
-    row["extra |l_y| after restart [m]"] = row["max |l_y| after restart [m]"] - abs(row["l_y at the stop [m]"])
+    row["extra_abs_l_y_after_restart_m"] = row["max_abs_l_y_after_restart_m"] - abs(row["l_y_at_stop_m"])
     return row
 
 
+#: The table of ``steering-singularity``.
+STEERING_SINGULARITY_COLUMNS = [
+    "restart", "steering", "t_stop_s", "l_y_at_stop_m", "max_abs_phi_ref_in_stop_deg", "max_abs_phi_in_stop_deg",
+    "max_abs_l_y_after_restart_m", "extra_abs_l_y_after_restart_m", "mean_abs_l_y_after_restart_m",
+    "max_abs_e_theta_after_restart_deg", "backwards_after_restart_m"]
+
+
 @register("steering-singularity", "Steering singularity at a stop: phi_d against phi_1 and phi_2 (Fig 7.10)",
-          "Fig 7.10", default_runs=1)
-def steering_singularity(runs: int, seed: int, duration: float = 22.0) -> ExperimentResult:
+          "Fig 7.10", default_runs=1, columns=STEERING_SINGULARITY_COLUMNS)
+def steering_singularity(runs: int, seed: int, duration: float = 22.0,
+                         progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """§7.6.1: a straight path, the walker starts 0.5 m beside it, the user walks at
     0.8 m/s, stops after 6 m for 5 s and restarts, without steering (no torque on the
     column). Variants (:data:`SINGULARITY_VARIANTS`): the one-step stop and restart
@@ -207,13 +223,17 @@ def steering_singularity(runs: int, seed: int, duration: float = 22.0) -> Experi
     path = Path.from_waypoints(SINGULARITY_PATH)
     stop = SINGULARITY_STOP[1]
     rows, logs = [], {}
+    batch = max(runs, 1)
+    laws = len(singularity_controllers(path, FrontSteeringWalker().geometry.front_distance))
+    progress.expect(len(SINGULARITY_VARIANTS) * laws * batch)
     for variant, (speed, friction) in SINGULARITY_VARIANTS.items():
         walker = FrontSteeringWalker(hardware=FrontSteeringHardware(standstill_friction=friction))
         d = walker.geometry.front_distance
         user = SimulatedUser(path, speed, SteerTorqueConstant(torque_nm=0.0))
         for label, ctrl in singularity_controllers(path, d).items():
-            r = simulate_walkers(path, walker, user, ctrl, np.tile(SINGULARITY_POSE, (max(runs, 1), 1)),
-                                 SimSettings(duration=duration), seed=seed, info={"strategy": label})
+            r = simulate_walkers(path, walker, user, ctrl, np.tile(SINGULARITY_POSE, (batch, 1)),
+                                 SimSettings(duration=duration), seed=seed, info={"strategy": label},
+                                 progress=progress.simulation(batch))
             logs[variant, label] = r.walker(0)
             rows.append({"restart": variant, "steering": label, **_singularity_row(logs[variant, label], stop)})
     by = {(r["restart"], r["steering"]): r for r in rows}
@@ -221,25 +241,25 @@ def steering_singularity(runs: int, seed: int, duration: float = 22.0) -> Experi
     frictions = [v for v in SINGULARITY_VARIANTS if "friction" in v]
 
     def extra(variant: str, law: str) -> float:
-        return by[variant, law]["extra |l_y| after restart [m]"]
+        return by[variant, law]["extra_abs_l_y_after_restart_m"]
 
     def penalty(variant: str) -> dict[str, float]:
         return {law: round(extra(variant, law), 5) for law in ("phi_d", "phi_1", "phi_2")}
 
     def e_theta(variant: str) -> dict[str, float]:
-        return {law: round(by[variant, law]["max |e_theta| after restart [deg]"], 3)
+        return {law: round(by[variant, law]["max_abs_e_theta_after_restart_deg"], 3)
                 for law in ("phi_d", "phi_1", "phi_2")}
 
     friction_free = FrontSteeringWalker().hardware.motor
     summary = {
         # the run of Fig 7.10, one-step restart
-        "phi_d_bounded_in_stop": bool(by[step, "phi_d"]["max |phi_ref| in the stop [deg]"] < 45.0),
-        "phi_1_near_90_in_stop": bool(by[step, "phi_1"]["max |phi_ref| in the stop [deg]"] > 85.0),
+        "phi_d_bounded_in_stop": bool(by[step, "phi_d"]["max_abs_phi_ref_in_stop_deg"] < 45.0),
+        "phi_1_near_90_in_stop": bool(by[step, "phi_1"]["max_abs_phi_ref_in_stop_deg"] > 85.0),
         "phi_d_deviates_least": bool(extra(step, "phi_d") < min(extra(step, "phi_1"), extra(step, "phi_2"))),
         # every variant
         "extra_l_y_after_restart_m": {v: penalty(v) for v in SINGULARITY_VARIANTS},
         "max_e_theta_after_restart_deg": {v: e_theta(v) for v in SINGULARITY_VARIANTS},
-        "max_phi_in_stop_deg": {v: {law: round(by[v, law]["max |phi| in the stop [deg]"], 2)
+        "max_phi_in_stop_deg": {v: {law: round(by[v, law]["max_abs_phi_in_stop_deg"], 2)
                                     for law in ("phi_d", "phi_1", "phi_2")} for v in SINGULARITY_VARIANTS},
         "penalty_only_with_one_step_restart": bool(
             min(extra(step, "phi_1"), extra(step, "phi_2")) > 10 * SINGULARITY_NEGLIGIBLE
@@ -264,7 +284,7 @@ def steering_singularity(runs: int, seed: int, duration: float = 22.0) -> Experi
             "the wheels stay near straight during the stop (no penalty at all)",
             "the wheel turned beyond 90 deg by the ground and the walker moving back (s decreasing) when pushed: "
             "the end stops clamp the virtual angle at 60 deg (inner wheel 80.9 deg) and the walker only moves "
-            "forward ('backwards after restart' is 0)",
+            "forward (backwards_after_restart_m is 0)",
         ],
         "stop_m_s": list(SINGULARITY_STOP), "restart_acceleration_mps2": SINGULARITY_SPEED.acceleration,
         "gradual_acceleration_mps2": SINGULARITY_GRADUAL_SPEED.acceleration,
@@ -274,9 +294,6 @@ def steering_singularity(runs: int, seed: int, duration: float = 22.0) -> Experi
         "initial_pose": list(SINGULARITY_POSE),
         "max_steering_deg": math.degrees(FrontSteeringWalker().geometry.max_steering),
     }
-    columns = ["restart", "steering", "t stop [s]", "l_y at the stop [m]", "max |phi_ref| in the stop [deg]",
-               "max |phi| in the stop [deg]", "max |l_y| after restart [m]", "extra |l_y| after restart [m]",
-               "mean |l_y| after restart [m]", "max |e_theta| after restart [deg]", "backwards after restart [m]"]
 
     def runs_of(variant: str) -> dict[str, dict[str, np.ndarray]]:
         return {law: w for (v, law), w in logs.items() if v == variant}
@@ -287,9 +304,10 @@ def steering_singularity(runs: int, seed: int, duration: float = 22.0) -> Experi
 
     def angles(variant: str = step):
         from ..viz.steering import plot_reference_angles
-        return plot_reference_angles(runs_of(variant), stop=(by[variant, "phi_d"]["t stop [s]"], stop))
+        return plot_reference_angles(runs_of(variant), stop=(by[variant, "phi_d"]["t_stop_s"], stop))
 
-    return ExperimentResult("steering-singularity", "Steering singularity at a stop (§7.6.1)", rows, columns, summary,
+    return ExperimentResult("steering-singularity", "Steering singularity at a stop (§7.6.1)", rows,
+                            STEERING_SINGULARITY_COLUMNS, summary,
                             {"trajectories": trajectories, "steering": angles,
                              "trajectories_gradual": lambda: trajectories(gradual),
                              "steering_gradual": lambda: angles(gradual)})
@@ -357,17 +375,22 @@ def _cooperation_setup() -> tuple[Path, FrontSteeringWalker, tuple[float, float,
     return path, FrontSteeringWalker(), (float(start.x[0]), float(start.y[0]), float(start.theta[0]))
 
 
-def _cooperation_run(behaviour: str, value: float, runs: int, seed: int, duration: float, label: str = "") -> Result:
+def _cooperation_run(behaviour: str, value: float, runs: int, seed: int, duration: float, label: str = "",
+                     progress: Progress = NO_PROGRESS) -> Result:
     path, walker, pose = _cooperation_setup()
     return simulate_walkers(path, walker, SimulatedUser(path, SECTION_7_5_SPEED, cooperation_tester(behaviour, value)),
                             VariableStiffness(path, StiffnessParams(), front_distance=walker.geometry.front_distance),
                             np.tile(pose, (max(runs, 1), 1)), SimSettings(duration=duration), seed=seed,
-                            info={"strategy": label or f"{behaviour} {value:g}"})
+                            info={"strategy": label or f"{behaviour} {value:g}"},
+                            progress=progress.simulation(max(runs, 1)))
 
 
-def cooperation_index_of(behaviour: str, value: float, seed: int = 0, duration: float = 40.0) -> float:
-    """I_c (7.23) [A^-2] of one run of the tester ``cooperation_tester(behaviour, value)``."""
-    return float(_cooperation_run(behaviour, value, 1, seed, duration).per_walker[0]["cooperation_index_a2"])
+def cooperation_index_of(behaviour: str, value: float, seed: int = 0, duration: float = 40.0,
+                         progress: Progress = NO_PROGRESS) -> float:
+    """I_c (7.23) [A^-2] of one run of the tester ``cooperation_tester(behaviour, value)``
+    (one walker-run reported to ``progress``)."""
+    return float(_cooperation_run(behaviour, value, 1, seed, duration,
+                                  progress=progress).per_walker[0]["cooperation_index_a2"])
 
 
 def _fit_one(behaviour: str, target: float, bracket: tuple[float, float], seed: int, duration: float,
@@ -466,9 +489,16 @@ def biased_steady_state(bias: float, params: StiffnessParams | None = None, gain
     return {"e_theta": e_theta, "phi_d": phi_d, "kappa_p": kappa_p, "u_tau": u, "exponent": slope}
 
 
+#: The table of ``cooperation-index``.
+COOPERATION_INDEX_COLUMNS = ["behaviour", "test", "user", "i_c_a2", "thesis_i_c_a2", "relative_error",
+                             "mean_abs_l_y_m", "mean_abs_e_theta_deg", "rigid_time_percent", "rigid_activations",
+                             "completed"]
+
+
 @register("cooperation-index", "Cooperation index (7.23) of cooperative and uncooperative users (Table 7.1)",
-          "Table 7.1", default_runs=1)
-def cooperation_index(runs: int, seed: int, duration: float = 40.0) -> ExperimentResult:
+          "Table 7.1", default_runs=1, columns=COOPERATION_INDEX_COLUMNS)
+def cooperation_index(runs: int, seed: int, duration: float = 40.0, progress: Progress = NO_PROGRESS
+                      ) -> ExperimentResult:
     """§7.6.2, Table 7.1: variable stiffness with the §7.5 parameters on the path of Fig 7.7,
     the walker starting on the path, with the six fitted testers of
     :data:`COOPERATION_TESTERS` (three uncooperative: constant counter-clockwise torques;
@@ -504,10 +534,12 @@ def cooperation_index(runs: int, seed: int, duration: float = 40.0) -> Experimen
     path, walker, pose = _cooperation_setup()
     tol = COOPERATION_FIT_TOLERANCE
     rows, results = [], {}
+    testers = sum(len(values) for values in COOPERATION_TESTERS.values())
+    progress.expect(testers * max(runs, 1) + len(SENSITIVITY_BIASES))  # the sensitivity runs: one walker each
     for behaviour, values in COOPERATION_TESTERS.items():
         for k, value in enumerate(values, start=1):
             label = f"{behaviour} {k}"
-            r = _cooperation_run(behaviour, value, runs, seed, duration, label)
+            r = _cooperation_run(behaviour, value, runs, seed, duration, label, progress=progress)
             results[label] = r
             m = r.per_walker[0]
             thesis = TABLE_7_1[behaviour][k - 1]
@@ -515,22 +547,22 @@ def cooperation_index(runs: int, seed: int, duration: float = 40.0) -> Experimen
             rows.append({"behaviour": behaviour, "test": f"test {len(rows) + 1}",
                          "user": (f"torque {value:.4f} N m" if behaviour == "uncooperative"
                                   else f"bias {math.degrees(value):.2f} deg"),
-                         "I_c [A^-2]": ic, "thesis I_c [A^-2]": thesis, "relative error": ic / thesis - 1.0,
-                         "mean |l_y| [m]": m["mean_abs_lateral_error_m"],
-                         "mean |e_theta| [deg]": float(np.degrees(np.mean(np.abs(r.walker(0)["ctrl.e_theta"])))),
-                         "rigid time [%]": 100.0 * m["rigid_time_fraction"],
-                         "rigid activations": m["rigid_activations"], "completed": m["completed"]})
+                         "i_c_a2": ic, "thesis_i_c_a2": thesis, "relative_error": ic / thesis - 1.0,
+                         "mean_abs_l_y_m": m["mean_abs_lateral_error_m"],
+                         "mean_abs_e_theta_deg": float(np.degrees(np.mean(np.abs(r.walker(0)["ctrl.e_theta"])))),
+                         "rigid_time_percent": 100.0 * m["rigid_time_fraction"],
+                         "rigid_activations": m["rigid_activations"], "completed": m["completed"]})
     unc_rows = [r for r in rows if r["behaviour"] == "uncooperative"]
     coop_rows = [r for r in rows if r["behaviour"] == "cooperative"]
-    unc = [r["I_c [A^-2]"] for r in unc_rows]
-    coop = [r["I_c [A^-2]"] for r in coop_rows]
+    unc = [r["i_c_a2"] for r in unc_rows]
+    coop = [r["i_c_a2"] for r in coop_rows]
     ratio = min(coop) / max(unc)
     thesis_ratio = min(TABLE_7_1["cooperative"]) / max(TABLE_7_1["uncooperative"])
-    within = {b: [abs(r["relative error"]) <= tol for r in rows if r["behaviour"] == b] for b in TABLE_7_1}
+    within = {b: [abs(r["relative_error"]) <= tol for r in rows if r["behaviour"] == b] for b in TABLE_7_1}
 
     # sensitivity of (7.16): the small biases and the fitted cooperative testers
     biases = [*SENSITIVITY_BIASES, *COOPERATION_TESTERS["cooperative"]]
-    ics = [cooperation_index_of("cooperative", b, seed, duration) for b in SENSITIVITY_BIASES] + coop
+    ics = [cooperation_index_of("cooperative", b, seed, duration, progress=progress) for b in SENSITIVITY_BIASES] + coop
     order = np.argsort(biases)
     b_sorted, ic_sorted = np.asarray(biases)[order], np.asarray(ics)[order]
     pairs = [(i, i + 1) for i in range(len(b_sorted) - 1) if b_sorted[i + 1] > b_sorted[i] * 1.05]
@@ -560,7 +592,7 @@ def cooperation_index(runs: int, seed: int, duration: float = 40.0) -> Experimen
     reproduced, not_reproduced = [], []
     for b, name in (("uncooperative", "torque"), ("cooperative", "bias")):
         ok = [r["test"] for r, w in zip([r for r in rows if r["behaviour"] == b], within[b], strict=True) if w]
-        bad = [f"{r['test']} ({r['I_c [A^-2]']:.4g} against {r['thesis I_c [A^-2]']:g})"
+        bad = [f"{r['test']} ({r['i_c_a2']:.4g} against {r['thesis_i_c_a2']:g})"
                for r, w in zip([r for r in rows if r["behaviour"] == b], within[b], strict=True) if not w]
         if ok:
             reproduced.append(f"{b} I_c of Table 7.1 within {100 * tol:g} % for {', '.join(ok)} with a fitted "
@@ -571,32 +603,32 @@ def cooperation_index(runs: int, seed: int, duration: float = 40.0) -> Experimen
                      "multiply from 2 to 12 (the thesis value is inside the gap; UNCOOPERATIVE_GAP)"
                      if b == "uncooperative" else "the fit did not reach it (fit_cooperation_testers)")
             not_reproduced.append(f"{b} I_c not within {100 * tol:g} % for {', '.join(bad)}: {cause}")
-    unc_rigid = [r["rigid activations"] for r in unc_rows]
-    if max(unc_rigid[:2]) > 0 or unc_rows[2]["rigid time [%]"] > 5.0:
+    unc_rigid = [r["rigid_activations"] for r in unc_rows]
+    if max(unc_rigid[:2]) > 0 or unc_rows[2]["rigid_time_percent"] > 5.0:
         not_reproduced.append(
             "the uncooperative testers reach currents like the thesis's only with the rigid velocity-tracking "
-            f"mode: {unc_rigid} activations, {[round(r['rigid time [%]'], 1) for r in unc_rows]} % of the time, "
+            f"mode: {unc_rigid} activations, {[round(r['rigid_time_percent'], 1) for r in unc_rows]} % of the time, "
             "whereas in the thesis q stays 0 in tests 1-2 and is 'rarely' 1 in test 3")
     if not all(r["completed"] for r in coop_rows):
         not_reproduced.append("a fitted cooperative tester ends the path farther than the goal tolerance from it")
-    if any(r["rigid activations"] for r in coop_rows):
+    if any(r["rigid_activations"] for r in coop_rows):
         not_reproduced.append("a fitted cooperative tester triggers the rigid mode, never used by the thesis's")
-    coop_e = [round(r["mean |e_theta| [deg]"], 1) for r in coop_rows]
-    unc_e = [round(r["mean |e_theta| [deg]"], 1) for r in unc_rows]
+    coop_e = [round(r["mean_abs_e_theta_deg"], 1) for r in coop_rows]
+    unc_e = [round(r["mean_abs_e_theta_deg"], 1) for r in unc_rows]
     note = (f"the thesis's cooperative currents take a large bias of the simulated cooperative user, "
             f"{[round(math.degrees(v), 1) for v in COOPERATION_TESTERS['cooperative']]} deg, which leaves it "
-            f"{[round(r['mean |l_y| [m]'], 2) for r in coop_rows]} m from the path on average with a mean |e_theta| "
+            f"{[round(r['mean_abs_l_y_m'], 2) for r in coop_rows]} m from the path on average with a mean |e_theta| "
             f"of {coop_e} deg (uncooperative: {unc_e} deg); the thesis gives no distances (Figs 7.15-7.16 are "
             "lost) but says the cooperative attitude errors are 'considerably smaller'. The model's currents are "
             "those of (7.15) alone (no drive losses, no measurement noise), and the tester's imperfection is one "
             "constant bias: with (7.16) cubic near zero, the currents of a person who is off by a little more or "
             "less change I_c by the 8th power (sensitivity_7_16). The uncooperative testers stay "
-            f"{[round(r['mean |l_y| [m]'], 2) for r in unc_rows]} m from the path on average; 'completed' "
+            f"{[round(r['mean_abs_l_y_m'], 2) for r in unc_rows]} m from the path on average; 'completed' "
             f"{[bool(r['completed']) for r in unc_rows]} says whether they cross its end within the goal tolerance")
     summary = {
         "uncooperative_I_c": unc, "cooperative_I_c": coop,
         "thesis_table_7_1": {k: list(v) for k, v in TABLE_7_1.items()},
-        "relative_error": {b: [r["relative error"] for r in rows if r["behaviour"] == b] for b in TABLE_7_1},
+        "relative_error": {b: [r["relative_error"] for r in rows if r["behaviour"] == b] for b in TABLE_7_1},
         "fit_tolerance": tol, "within_fit_tolerance": within,
         "min_cooperative_over_max_uncooperative": ratio, "thesis_ratio": thesis_ratio,
         "ratio_relative_error": ratio / thesis_ratio - 1.0,
@@ -610,8 +642,6 @@ def cooperation_index(runs: int, seed: int, duration: float = 40.0) -> Experimen
         "reproduced": reproduced, "not_reproduced": not_reproduced, "note": note,
         "seed": seed, "duration_s": duration,
     }
-    columns = ["behaviour", "test", "user", "I_c [A^-2]", "thesis I_c [A^-2]", "relative error", "mean |l_y| [m]",
-               "mean |e_theta| [deg]", "rigid time [%]", "rigid activations", "completed"]
     examples = {"uncooperative": results["uncooperative 3"], "cooperative": results["cooperative 1"]}
 
     def currents():  # Figs 7.14 and 7.17
@@ -623,4 +653,4 @@ def cooperation_index(runs: int, seed: int, duration: float = 40.0) -> Experimen
         return plot_overlaid_trajectories(path, {n: r.walker(0) for n, r in results.items()}, start=pose)
 
     return ExperimentResult("cooperation-index", "Cooperation index of cooperative and uncooperative users", rows,
-                            columns, summary, {"currents": currents, "trajectories": trajectories})
+                            COOPERATION_INDEX_COLUMNS, summary, {"currents": currents, "trajectories": trajectories})

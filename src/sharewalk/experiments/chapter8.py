@@ -41,7 +41,7 @@ from ..sim.result import Result
 from ..users.speed import ConstantSpeed
 from ..users.steering import DriftSteering, FollowSteering, StraightSteering
 from ..users.user import SimulatedUser
-from .base import ExperimentResult, register
+from .base import NO_PROGRESS, ExperimentResult, Progress, register
 
 D = math.radians
 
@@ -102,12 +102,14 @@ def landmark_period_setup(period: float, duration: float | None = None) -> dict[
             "pose": tuple(float(v) for v in path.pose(0.0)), "settings": SimSettings(duration=duration)}
 
 
-def run_period(period: float, runs: int, seed: int, duration: float | None = None) -> Result:
+def run_period(period: float, runs: int, seed: int, duration: float | None = None,
+               progress: Progress = NO_PROGRESS) -> Result:
     """One batch of ``runs`` walkers of :func:`landmark_period_setup` (vectorized)."""
     su = landmark_period_setup(period, duration)
     return simulate_walkers(su["path"], su["walker"], su["user"], su["controller"], np.tile(su["pose"], (runs, 1)),
                             su["settings"], seed=seed, estimator=su["estimator"],
-                            info={"strategy": "probabilistic", "reading_period_s": period})
+                            info={"strategy": "probabilistic", "reading_period_s": period},
+                            progress=progress.simulation(runs))
 
 
 def on_path_mask(r: Result) -> np.ndarray:
@@ -148,35 +150,35 @@ def period_statistics(r: Result) -> dict[str, Any]:
     met = r.metrics
     per = r.per_walker
     return {
-        "median |e_theta| [deg]": e2, "|e_theta| q1 [deg]": e1, "|e_theta| q3 [deg]": e3,
-        "median max path error [m]": d2, "max path error q1 [m]": d1, "max path error q3 [m]": d3,
-        "per-run median |e_theta| mean [deg]": math.degrees(float(np.mean(per_run))),
-        "per-run median |e_theta| std [deg]": math.degrees(float(np.std(per_run))),
-        "robot in control [%]": 100.0 * float(met["robot_authority_fraction"]),
-        "take-overs per run": float(take.sum()) / r.batch,
-        "|e_theta| at take-over [deg]": at(e_true, take), "|e_hat| at take-over [deg]": at(e_hat, take),
-        "|e_theta| at hand-back [deg]": at(e_true, back), "|e_hat| at hand-back [deg]": at(e_hat, back),
-        "mean position error [m]": float(met["mean_position_error_m"]),
-        "max position error [m]": float(met["max_position_error_m"]),
-        "NEES": float(met["nees_mean"]),
-        "readings per run": float(np.mean([m["landmark_readings"] for m in per])),
-        "completed [%]": 100.0 * float(met.get("completed_fraction", float(met["completed"]))),
+        "median_abs_e_theta_deg": e2, "abs_e_theta_q1_deg": e1, "abs_e_theta_q3_deg": e3,
+        "median_max_path_error_m": d2, "max_path_error_q1_m": d1, "max_path_error_q3_m": d3,
+        "per_run_median_abs_e_theta_mean_deg": math.degrees(float(np.mean(per_run))),
+        "per_run_median_abs_e_theta_std_deg": math.degrees(float(np.std(per_run))),
+        "robot_in_control_percent": 100.0 * float(met["robot_authority_fraction"]),
+        "takeovers_per_run": float(take.sum()) / r.batch,
+        "abs_e_theta_at_takeover_deg": at(e_true, take), "abs_e_hat_at_takeover_deg": at(e_hat, take),
+        "abs_e_theta_at_handback_deg": at(e_true, back), "abs_e_hat_at_handback_deg": at(e_hat, back),
+        "mean_position_error_m": float(met["mean_position_error_m"]),
+        "max_position_error_m": float(met["max_position_error_m"]),
+        "nees": float(met["nees_mean"]),
+        "readings_per_run": float(np.mean([m["landmark_readings"] for m in per])),
+        "completed_percent": 100.0 * float(met.get("completed_fraction", float(met["completed"]))),
         "_abs_e_deg": e.astype(np.float32), "_max_err": dist,
     }
 
 
-LP_COLUMNS = ["reading period [s]", "median |e_theta| [deg]", "|e_theta| q1 [deg]", "|e_theta| q3 [deg]",
-              "per-run median |e_theta| mean [deg]", "per-run median |e_theta| std [deg]",
-              "median max path error [m]", "max path error q1 [m]", "max path error q3 [m]", "robot in control [%]",
-              "take-overs per run", "|e_theta| at take-over [deg]", "|e_hat| at take-over [deg]",
-              "|e_theta| at hand-back [deg]", "|e_hat| at hand-back [deg]", "mean position error [m]",
-              "max position error [m]", "NEES", "readings per run", "completed [%]"]
+LP_COLUMNS = ["reading_period_s", "median_abs_e_theta_deg", "abs_e_theta_q1_deg", "abs_e_theta_q3_deg",
+              "per_run_median_abs_e_theta_mean_deg", "per_run_median_abs_e_theta_std_deg",
+              "median_max_path_error_m", "max_path_error_q1_m", "max_path_error_q3_m", "robot_in_control_percent",
+              "takeovers_per_run", "abs_e_theta_at_takeover_deg", "abs_e_hat_at_takeover_deg",
+              "abs_e_theta_at_handback_deg", "abs_e_hat_at_handback_deg", "mean_position_error_m",
+              "max_position_error_m", "nees", "readings_per_run", "completed_percent"]
 
 
 @register("landmark-period", "Probabilistic authority sharing against the landmark reading period (Figs 8.3-8.4)",
-          "Figs 8.3-8.4", default_runs=100)
-def landmark_period(runs: int, seed: int, duration: float | None = None,
-                    periods: tuple[float, ...] = LP_PERIODS) -> ExperimentResult:
+          "Figs 8.3-8.4", default_runs=100, columns=LP_COLUMNS)
+def landmark_period(runs: int, seed: int, duration: float | None = None, periods: tuple[float, ...] = LP_PERIODS,
+                    progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """§8.5: ``runs`` walkers per reading period (one vectorized batch each, the same seed:
     the same encoder and reading noise streams), the §8.5 controller and noise, a neutral
     user (``omega_user = 0``) at 1 m/s on the unicycle walker, landmarks on a grid that
@@ -188,9 +190,10 @@ def landmark_period(runs: int, seed: int, duration: float | None = None,
     examples: dict[str, dict[str, np.ndarray]] = {}
     landmarks = None
     path = None
+    progress.expect(len(periods) * runs)
     for period in periods:
-        r = run_period(period, runs, seed, duration)
-        row = {"reading period [s]": float(period), **period_statistics(r)}
+        r = run_period(period, runs, seed, duration, progress=progress)
+        row = {"reading_period_s": float(period), **period_statistics(r)}
         rows.append(row)
         w = r.walker(0)
         examples[period_label(period)] = {"x": w["x"], "y": w["y"], "q": w["ctrl.q"]}
@@ -199,8 +202,8 @@ def landmark_period(runs: int, seed: int, duration: float | None = None,
         del r
     samples_e = [row.pop("_abs_e_deg") for row in rows]
     samples_d = [row.pop("_max_err") for row in rows]
-    med_e = [row["median |e_theta| [deg]"] for row in rows]
-    med_d = [row["median max path error [m]"] for row in rows]
+    med_e = [row["median_abs_e_theta_deg"] for row in rows]
+    med_d = [row["median_max_path_error_m"] for row in rows]
     e_ok, d_ok = non_decreasing(med_e), non_decreasing(med_d)
     sensor = LandmarkSensorParams()
     summary: dict[str, Any] = {
@@ -239,11 +242,11 @@ def landmark_period(runs: int, seed: int, duration: float | None = None,
 
 def _trend_note(rows: list[dict[str, Any]], e_ok: bool, d_ok: bool) -> str:
     """What the runs show against the thesis's trend, and why (module docstring of the experiment)."""
-    share = ", ".join(f"{r['robot in control [%]']:.0f} %" for r in rows)
-    err = ", ".join(f"{r['mean position error [m]']:.3f} m" for r in rows)
-    take = ", ".join(f"{r['|e_theta| at take-over [deg]']:.1f}" for r in rows)
-    back = ", ".join(f"{r['|e_theta| at hand-back [deg]']:.1f}" for r in rows)
-    spread = ", ".join(f"{r['per-run median |e_theta| mean [deg]']:.1f} +- {r['per-run median |e_theta| std [deg]']:.1f}"
+    share = ", ".join(f"{r['robot_in_control_percent']:.0f} %" for r in rows)
+    err = ", ".join(f"{r['mean_position_error_m']:.3f} m" for r in rows)
+    take = ", ".join(f"{r['abs_e_theta_at_takeover_deg']:.1f}" for r in rows)
+    back = ", ".join(f"{r['abs_e_theta_at_handback_deg']:.1f}" for r in rows)
+    spread = ", ".join(f"{r['per_run_median_abs_e_theta_mean_deg']:.1f} +- {r['per_run_median_abs_e_theta_std_deg']:.1f}"
                        for r in rows)
     common = (f" The localization error grows with the period (mean position error {err}); the robot holds the "
               f"authority {share} of the time: with p* = 0.9 and Gamma_1 = -0.03 it hands back as soon as |e_hat| "
@@ -290,25 +293,31 @@ def _pick_instants(w: dict[str, np.ndarray]) -> list[tuple[str, int]]:
     return sorted(out, key=lambda item: item[1])
 
 
+#: The table of ``reliability-distribution``.
+RD_COLUMNS = ["instant", "t_s", "v_mps", "v_dot_mean", "v_dot_std", "e_hat_deg", "e_theta_true_deg", "sigma_xy_m",
+              "sigma_theta_deg", "p_gamma1", "p_gamma2", "q"]
+
+
 @register("reliability-distribution", "Distribution of the Lyapunov rate V_dot at chosen instants (Fig 8.6)",
-          "Fig 8.6", default_runs=1)
-def reliability_distribution(runs: int, seed: int, duration: float | None = None,
-                             period: float = RD_PERIOD) -> ExperimentResult:
+          "Fig 8.6", default_runs=1, columns=RD_COLUMNS)
+def reliability_distribution(runs: int, seed: int, duration: float | None = None, period: float = RD_PERIOD,
+                             progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """The Gaussian pdf of ``V_dot`` (mean ``vdot_mean``, std ``vdot_std`` of (8.7), the
     strategy's logged signals) at chosen instants (:func:`_pick_instants`) of one walker of
     the §8.5 set-up with reading period ``period``; ``runs`` walkers are simulated, the
     first is shown (the thesis shows one run)."""
-    r = run_period(period, max(1, runs), seed, duration)
+    progress.expect(max(1, runs))
+    r = run_period(period, max(1, runs), seed, duration, progress=progress)
     w = r.walker(0)
     rows = []
     for label, row in _pick_instants(w):
         v = float(w["v"][row])
-        rows.append({"instant": label, "t [s]": float(w["t"][row]), "v [m/s]": v,
-                     "V_dot mean": float(w["ctrl.vdot_mean"][row]), "V_dot std": float(w["ctrl.vdot_std"][row]),
-                     "e_hat [deg]": math.degrees(float(w["ctrl.e_theta"][row])),
-                     "e_theta true [deg]": math.degrees(float(w["e_theta"][row])),
-                     "sigma_xy [m]": float(w["est.sigma_xy"][row]),
-                     "sigma_theta [deg]": math.degrees(float(w["est.sigma_theta"][row])),
+        rows.append({"instant": label, "t_s": float(w["t"][row]), "v_mps": v,
+                     "v_dot_mean": float(w["ctrl.vdot_mean"][row]), "v_dot_std": float(w["ctrl.vdot_std"][row]),
+                     "e_hat_deg": math.degrees(float(w["ctrl.e_theta"][row])),
+                     "e_theta_true_deg": math.degrees(float(w["e_theta"][row])),
+                     "sigma_xy_m": float(w["est.sigma_xy"][row]),
+                     "sigma_theta_deg": math.degrees(float(w["est.sigma_theta"][row])),
                      "p_gamma1": float(w["ctrl.p_gamma1"][row]), "p_gamma2": float(w["ctrl.p_gamma2"][row]),
                      "q": float(w["ctrl.q"][row])})
     v_ref = float(np.median(w["v"])) if len(w["v"]) else LP_SPEED
@@ -317,22 +326,20 @@ def reliability_distribution(runs: int, seed: int, duration: float | None = None
                "thresholds": {"v Gamma_1": v_ref * p.gamma1, "v Gamma_2": v_ref * p.gamma2, "p1": p.p1, "p2": p.p2},
                "note": "V_dot ~ N(vdot_mean, vdot_std^2) by (8.7) with Xi = kappa G + H and the pose covariance "
                        "mapped into the Frenet frame (control/probabilistic.py); p_Gamma = Pr(V_dot < v Gamma)"}
-    columns = ["instant", "t [s]", "v [m/s]", "V_dot mean", "V_dot std", "e_hat [deg]", "e_theta true [deg]",
-               "sigma_xy [m]", "sigma_theta [deg]", "p_gamma1", "p_gamma2", "q"]
 
     def pdfs():
         from ..viz.chapter8 import plot_vdot_distributions
-        return plot_vdot_distributions([{"label": f"{row['instant']}, t = {row['t [s]']:.2f} s",
-                                         "mean": row["V_dot mean"], "std": row["V_dot std"]} for row in rows],
+        return plot_vdot_distributions([{"label": f"{row['instant']}, t = {row['t_s']:.2f} s",
+                                         "mean": row["v_dot_mean"], "std": row["v_dot_std"]} for row in rows],
                                        {"v Gamma_1": v_ref * p.gamma1, "v Gamma_2": v_ref * p.gamma2})
 
     def timeline():
         from ..viz.chapter8 import plot_reliability_run
-        return plot_reliability_run(w, [{"label": row["instant"], "t": row["t [s]"]} for row in rows],
+        return plot_reliability_run(w, [{"label": row["instant"], "t": row["t_s"]} for row in rows],
                                     {"p_1*": p.p1} if p.p1 == p.p2 else {"p_1*": p.p1, "p_2*": p.p2})
 
     return ExperimentResult("reliability-distribution", "V_dot distributions at chosen instants (Fig 8.6)", rows,
-                            columns, summary, {"pdfs": pdfs, "timeline": timeline})
+                            RD_COLUMNS, summary, {"pdfs": pdfs, "timeline": timeline})
 
 
 # ---------------------------------------------------------------- §8.6, Fig 8.5
@@ -403,9 +410,15 @@ def _stretches(path: Path, landmarks: np.ndarray) -> list[tuple[str, float, floa
             for k in range(len(edges) - 1)]
 
 
+#: The table of ``corridor-landmarks``.
+CORRIDOR_LANDMARKS_COLUMNS = ["stretch", "from_s_m", "to_s_m", "robot_leads_percent", "takeovers_per_run", "mean_sigma_xy_m",
+                    "mean_position_error_m", "mean_distance_to_path_m", "time_per_run_s"]
+
+
 @register("corridor-landmarks", "Probabilistic authority sharing in a corridor with three landmarks (Fig 8.5)",
-          "§8.6, Fig 8.5", default_runs=10)
-def corridor_landmarks(runs: int, seed: int, duration: float | None = None) -> ExperimentResult:
+          "§8.6, Fig 8.5", default_runs=10, columns=CORRIDOR_LANDMARKS_COLUMNS)
+def corridor_landmarks(runs: int, seed: int, duration: float | None = None,
+                       progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """§8.6 in simulation: from a room of the ``department`` map through the corridor past
     the crossing, landmarks only at the three decision points, the §8.6 controller
     (kappa_x = 1, kappa = 0.5, p1* = 0.7, p2* = 0.9, Gamma_1 = -0.004, Gamma_2 = -0.137),
@@ -415,11 +428,12 @@ def corridor_landmarks(runs: int, seed: int, duration: float | None = None) -> E
     landmarks: the share of time the robot leads, the position uncertainty and error, the
     true distance to the path. Walls do not stop the simulated walkers (the figure shows
     where they would touch)."""
+    progress.expect(runs)
     su = corridor_setup(duration)
     path = su["path"]
     r = simulate_walkers(path, su["walker"], su["user"], su["controller"], np.tile(su["pose"], (runs, 1)),
                          su["settings"], seed=seed, estimator=su["estimator"],
-                         info={"strategy": "probabilistic", "map": CORRIDOR_MAP})
+                         info={"strategy": "probabilistic", "map": CORRIDOR_MAP}, progress=progress.simulation(runs))
     log = r.log
     active = log["active"] > 0.5
     err = np.hypot(log["est.x"] - log["x"], log["est.y"] - log["y"])
@@ -431,13 +445,13 @@ def corridor_landmarks(runs: int, seed: int, duration: float | None = None) -> E
         def mean(values: np.ndarray, where: np.ndarray = inside, n: int = n) -> float:
             return float(values[where].mean()) if n else float("nan")
 
-        rows.append({"stretch": label, "from s [m]": s0, "to s [m]": s1,
-                     "robot leads [%]": 100.0 * mean((log["ctrl.q"] > 0.5).astype(float)),
-                     "take-overs per run": float(((log["ctrl.q"][1:] > 0.5) & (log["ctrl.q"][:-1] < 0.5)
+        rows.append({"stretch": label, "from_s_m": s0, "to_s_m": s1,
+                     "robot_leads_percent": 100.0 * mean((log["ctrl.q"] > 0.5).astype(float)),
+                     "takeovers_per_run": float(((log["ctrl.q"][1:] > 0.5) & (log["ctrl.q"][:-1] < 0.5)
                                                   & inside[1:]).sum()) / runs,
-                     "mean sigma_xy [m]": mean(log["est.sigma_xy"]), "mean position error [m]": mean(err),
-                     "mean distance to path [m]": mean(log["distance"]),
-                     "time per run [s]": n * su["settings"].dt * su["settings"].log_interval(runs) / runs})
+                     "mean_sigma_xy_m": mean(log["est.sigma_xy"]), "mean_position_error_m": mean(err),
+                     "mean_distance_to_path_m": mean(log["distance"]),
+                     "time_per_run_s": n * su["settings"].dt * su["settings"].log_interval(runs) / runs})
     per = r.per_walker
     summary = {"map": CORRIDOR_MAP, "start": list(CORRIDOR_START), "goal": CORRIDOR_GOAL,
                "path_length_m": path.length, "landmarks_m": su["landmarks"].tolist(),
@@ -453,8 +467,6 @@ def corridor_landmarks(runs: int, seed: int, duration: float | None = None) -> E
                # runs the robot, on a wrong estimate, led more than 1 m off the planned path (sub-path G of §8.6)
                "runs_off_path_over_1m": int((np.where(active, log["distance"], 0.0).max(axis=0) > 1.0).sum()),
                "user": "follows the planned path as (6.2) with kappa = 0.5 plus drift (sigma 0.15 rad/s, tau 1 s)"}
-    columns = ["stretch", "from s [m]", "to s [m]", "robot leads [%]", "take-overs per run", "mean sigma_xy [m]",
-               "mean position error [m]", "mean distance to path [m]", "time per run [s]"]
     # the figures show the walker whose robot took over most often (walker 0 on a tie)
     q_log = log["ctrl.q"]
     switches = ((q_log[1:] > 0.5) & (q_log[:-1] < 0.5) & active[1:]).sum(axis=0)
@@ -474,5 +486,5 @@ def corridor_landmarks(runs: int, seed: int, duration: float | None = None) -> E
         from ..viz.chapter8 import plot_reliability_run
         return plot_reliability_run(w, [], {"p_1*": EXP_PARAMS.p1, "p_2*": EXP_PARAMS.p2})
 
-    return ExperimentResult("corridor-landmarks", "Corridor with three landmarks (§8.6, Fig 8.5)", rows, columns,
-                            summary, {"trajectory": trajectory, "reliability": reliability})
+    return ExperimentResult("corridor-landmarks", "Corridor with three landmarks (§8.6, Fig 8.5)", rows,
+                            CORRIDOR_LANDMARKS_COLUMNS, summary, {"trajectory": trajectory, "reliability": reliability})

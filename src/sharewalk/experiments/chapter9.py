@@ -42,7 +42,7 @@ from ..group.params import CohesionParams, ForceParams, GroupOptions, GroupUserP
 from ..group.sim import GroupSimSettings, simulate_group
 from ..group.users import GroupUsers
 from ..sim.result import Result
-from .base import ExperimentResult, register
+from .base import NO_PROGRESS, ExperimentResult, Progress, register
 
 CORRIDOR_MAP = "department"
 #: Corridor -> room_b's door -> room_a through the divider's door -> room_a's door -> corridor west [m].
@@ -99,10 +99,11 @@ OPTIONS = {"controller": SocialForceParams, "forces": ForceParams, "cohesion": C
 def run_group(waypoints: Any, pose: Any, models: list[str], duration: float, *, map_name: str | None = CORRIDOR_MAP,
               controller: SocialForceParams | None = None, forces: ForceParams | None = None,
               cohesion: CohesionParams | None = None, users: GroupUserParams | None = None,
-              group: GroupOptions | None = None, dt: float | None = None, info: dict[str, Any] | None = None
-              ) -> Result:
+              group: GroupOptions | None = None, dt: float | None = None, info: dict[str, Any] | None = None,
+              progress: Progress = NO_PROGRESS) -> Result:
     """One group run: the walkers at ``pose`` with the users ``models`` on ``map_name``
-    (``None``: open space) along ``waypoints``."""
+    (``None``: open space) along ``waypoints``, reported to ``progress`` (one walker-run per
+    walker)."""
     from ..planning import load_bundled_map
     from ..sim.world import World
 
@@ -117,7 +118,7 @@ def run_group(waypoints: Any, pose: Any, models: list[str], duration: float, *, 
     settings = GroupSimSettings(duration=duration) if dt is None else GroupSimSettings(duration=duration, dt=dt)
     return simulate_group(ctrl, people, pose, settings, world=world,
                           info={"map": map_name, "footprint_radius": ctrl.geometry.footprint_radius,
-                                "users": list(models), **(info or {})})
+                                "users": list(models), **(info or {})}, progress=progress.simulation(len(pose)))
 
 
 def _t(r: Result) -> np.ndarray:
@@ -252,17 +253,17 @@ def corridor_statistics(r: Result) -> dict[str, Any]:
 def corridor_row(condition: str, r: Result) -> dict[str, Any]:
     m = r.metrics
     modes = m["mode_fractions"]
-    return {"condition": condition, "collisions": int(m["collisions"]), "min clearance [m]": m["min_clearance_m"],
-            "min walker distance [m]": m["min_walker_distance_m"], "goal reached": m["goal_reached_fraction"],
-            "time to goal [s]": m["time_to_goal_s"], "group time to goal [s]": m["group_time_to_goal_s"],
-            "user [%]": 100.0 * modes["user"], "robot [%]": 100.0 * modes["robot"],
-            "braking [%]": 100.0 * modes["braking"], "max group spread [m]": m["max_group_spread_m"],
+    return {"condition": condition, "collisions": int(m["collisions"]), "min_clearance_m": m["min_clearance_m"],
+            "min_walker_distance_m": m["min_walker_distance_m"], "goal_reached": m["goal_reached_fraction"],
+            "time_to_goal_s": m["time_to_goal_s"], "group_time_to_goal_s": m["group_time_to_goal_s"],
+            "user_percent": 100.0 * modes["user"], "robot_percent": 100.0 * modes["robot"],
+            "braking_percent": 100.0 * modes["braking"], "max_group_spread_m": m["max_group_spread_m"],
             "interventions": int(m["interventions"])}
 
 
-CORRIDOR_COLUMNS = ["condition", "collisions", "min clearance [m]", "min walker distance [m]", "goal reached",
-                    "time to goal [s]", "group time to goal [s]", "user [%]", "robot [%]", "braking [%]",
-                    "max group spread [m]", "interventions"]
+CORRIDOR_COLUMNS = ["condition", "collisions", "min_clearance_m", "min_walker_distance_m", "goal_reached",
+                    "time_to_goal_s", "group_time_to_goal_s", "user_percent", "robot_percent", "braking_percent",
+                    "max_group_spread_m", "interventions"]
 
 
 def _corridor_claims(stats: dict[str, dict[str, Any]], rows: dict[str, dict[str, Any]]) -> dict[str, Any]:
@@ -319,10 +320,10 @@ def _corridor_claims(stats: dict[str, dict[str, Any]], rows: dict[str, dict[str,
                      "the default forces; with a longer-range repulsion, --set forces.r_h_m=0.5 --set "
                      "forces.u0_h=14, one follower waits 2.7 s with h_per . h_tot < 0)")}
     if un is not None:
-        all_there = rows["uncooperative"]["goal reached"] == 1.0
+        all_there = rows["uncooperative"]["goal_reached"] == 1.0
         claims["uncooperative_all_reach_the_end"] = {
             "thesis": "the control strategy finally manages to steer the vehicles at the end of the corridor",
-            "measured": f"goal reached fraction {rows['uncooperative']['goal reached']:.2f}, collisions "
+            "measured": f"goal reached fraction {rows['uncooperative']['goal_reached']:.2f}, collisions "
                         f"{rows['uncooperative']['collisions']}",
             "reproduced": bool(all_there and rows["uncooperative"]["collisions"] == 0)}
     if co is not None and un is not None:
@@ -337,7 +338,7 @@ def _corridor_claims(stats: dict[str, dict[str, Any]], rows: dict[str, dict[str,
             "note": "" if cu < cc else ("the walls' repulsion (and its vortex) steers both kinds of user equally "
                                         "in the corridor: the robot takes the steering before an uncooperative "
                                         "user gets closer to the wall than a cooperative one")}
-        ru, rc = rows["uncooperative"]["robot [%]"], rows["cooperative"]["robot [%]"]
+        ru, rc = rows["uncooperative"]["robot_percent"], rows["cooperative"]["robot_percent"]
         iu, ic = rows["uncooperative"]["interventions"], rows["cooperative"]["interventions"]
         claims["uncooperative_robot_takes_steering"] = {
             "thesis": "the control authority is taken by the robot to steer the trajectories away from the walls",
@@ -350,12 +351,12 @@ def _corridor_claims(stats: dict[str, dict[str, Any]], rows: dict[str, dict[str,
 
 @register("group-corridor", "Group guidance along corridor, rooms and doors, cooperative and uncooperative users "
           "(§9.8.1, Figs 9.22-9.23)", "§9.8.1, Figs 9.22-9.23", default_runs=1,
-          options={k: v for k, v in OPTIONS.items()})
+          options={k: v for k, v in OPTIONS.items()}, columns=CORRIDOR_COLUMNS)
 def group_corridor(runs: int, seed: int, controller: SocialForceParams | None = None,
                    forces: ForceParams | None = None, cohesion: CohesionParams | None = None,
                    users: GroupUserParams | None = None, group: GroupOptions | None = None,
                    duration: float = CORRIDOR_DURATION, conditions: tuple[str, ...] = CONDITIONS,
-                   dt: float | None = None) -> ExperimentResult:
+                   dt: float | None = None, progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """§9.8.1: three walkers on the ``department`` map along :data:`CORRIDOR_WAYPOINTS`
     (corridor, first door into room_b, second door into room_a, third door back to the
     corridor), once with cooperative and once with uncooperative users. Per condition:
@@ -365,10 +366,11 @@ def group_corridor(runs: int, seed: int, controller: SocialForceParams | None = 
     by: dict[str, dict[str, Any]] = {}
     stats: dict[str, dict[str, Any]] = {}
     results: dict[str, Result] = {}
+    progress.expect(len(conditions) * len(CORRIDOR_START))
     for condition in conditions:
         r = run_group(CORRIDOR_WAYPOINTS, CORRIDOR_START, [condition] * 3, duration, controller=controller,
                       forces=forces, cohesion=cohesion, users=users, group=group, dt=dt,
-                      info={"condition": condition})
+                      info={"condition": condition}, progress=progress)
         results[condition] = r
         row = corridor_row(condition, r)
         rows.append(row)
@@ -429,64 +431,67 @@ def cohesion_statistics(r: Result, d2: float) -> list[dict[str, Any]]:
         moving = np.flatnonzero(act[:, i] & (v[:, i] > MOVING_SPEED))
         k = int(moving[0]) if len(moving) else None
         far = act[:, i] & (d[:, i] >= d2)
-        rows.append({"walker": i + 1, "initial distance to centroid [m]": float(d[0, i]),
-                     "starts moving [s]": float(t[k]) if k is not None else None,
-                     "distance to centroid then [m]": float(d[k, i]) if k is not None else None,
-                     "time farther than d2 [s]": float(far.sum() * _row_dt(r)),
-                     "mean speed while farther than d2 [m/s]": float(v[far, i].mean()) if far.any() else None,
-                     "max speed while farther than d2 [m/s]": float(v[far, i].max()) if far.any() else None,
-                     "time to goal [s]": arrivals[i]})
+        rows.append({"walker": i + 1, "initial_distance_to_centroid_m": float(d[0, i]),
+                     "starts_moving_s": float(t[k]) if k is not None else None,
+                     "distance_to_centroid_then_m": float(d[k, i]) if k is not None else None,
+                     "time_farther_than_d2_s": float(far.sum() * _row_dt(r)),
+                     "mean_speed_farther_than_d2_mps": float(v[far, i].mean()) if far.any() else None,
+                     "max_speed_farther_than_d2_mps": float(v[far, i].max()) if far.any() else None,
+                     "time_to_goal_s": arrivals[i]})
     return rows
 
 
-COHESION_COLUMNS = ["walker", "initial distance to centroid [m]", "starts moving [s]", "distance to centroid then [m]",
-                    "time farther than d2 [s]", "mean speed while farther than d2 [m/s]",
-                    "max speed while farther than d2 [m/s]", "time to goal [s]"]
+COHESION_COLUMNS = ["walker", "initial_distance_to_centroid_m", "starts_moving_s", "distance_to_centroid_then_m",
+                    "time_farther_than_d2_s", "mean_speed_farther_than_d2_mps",
+                    "max_speed_farther_than_d2_mps", "time_to_goal_s"]
 
 
 @register("cohesion-wait", "Waiting induced by the cohesion force along the corridor (§9.8.2, Fig 9.24)",
-          "§9.8.2, Fig 9.24", default_runs=1, options={k: v for k, v in OPTIONS.items()})
+          "§9.8.2, Fig 9.24", default_runs=1, options={k: v for k, v in OPTIONS.items()}, columns=COHESION_COLUMNS)
 def cohesion_wait(runs: int, seed: int, controller: SocialForceParams | None = None,
                   forces: ForceParams | None = None, cohesion: CohesionParams | None = None,
                   users: GroupUserParams | None = None, group: GroupOptions | None = None,
-                  duration: float = COHESION_DURATION, dt: float | None = None) -> ExperimentResult:
+                  duration: float = COHESION_DURATION, dt: float | None = None,
+                  progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """§9.8.2: three cooperative walkers along the corridor going west, vehicle 3 far
     ahead (:data:`COHESION_START`). Its cohesion force points back, against the
     waypoint's attraction: ``h_per . h_tot < 0``, it brakes and waits while 1 and 2 walk
     on, and moves when they are close. Per walker: when it starts moving and how far from
     the centroid it is then, its speed while farther than ``d2``, its arrival."""
     coh = cohesion or CohesionParams()
+    progress.expect(len(COHESION_START))
     r = run_group(COHESION_WAYPOINTS, COHESION_START, ["cooperative"] * 3, duration, controller=controller,
-                  forces=forces, cohesion=coh, users=users, group=group, dt=dt, info={"condition": "cohesion"})
+                  forces=forces, cohesion=coh, users=users, group=group, dt=dt, info={"condition": "cohesion"},
+                  progress=progress)
     rows = cohesion_statistics(r, coh.d2)
     far = rows[2]
     log = r.log
     opposite = (log["ctrl.F_per_x"][:, 2] * log["ctrl.F_tot_x"][:, 2]
                 + log["ctrl.F_per_y"][:, 2] * log["ctrl.F_tot_y"][:, 2]) < 0.0
-    waited = far["max speed while farther than d2 [m/s]"]
-    waits = waited is not None and waited < WAIT_SPEED and far["time farther than d2 [s]"] > 0.0
-    moves = far["starts moving [s]"] is not None
-    front_move = all(rw["starts moving [s]"] is not None and rw["starts moving [s]"] < (far["starts moving [s]"]
+    waited = far["max_speed_farther_than_d2_mps"]
+    waits = waited is not None and waited < WAIT_SPEED and far["time_farther_than_d2_s"] > 0.0
+    moves = far["starts_moving_s"] is not None
+    front_move = all(rw["starts_moving_s"] is not None and rw["starts_moving_s"] < (far["starts_moving_s"]
                      or np.inf) for rw in rows[:2])
-    all_goal = all(rw["time to goal [s]"] is not None for rw in rows)
+    all_goal = all(rw["time_to_goal_s"] is not None for rw in rows)
     claims = {
         "vehicle_3_waits": {"thesis": "vehicle 3 brakes (its velocity remains zero) while far ahead",
-                            "measured": f"max speed {waited} m/s over {far['time farther than d2 [s]']:.1f} s farther "
+                            "measured": f"max speed {waited} m/s over {far['time_farther_than_d2_s']:.1f} s farther "
                                         f"than d2 = {coh.d2:g} m from the centroid; h_per . h_tot < 0 for "
                                         f"{float(opposite.sum() * _row_dt(r)):.1f} s",
                             "criterion": f"speed < {WAIT_SPEED:g} m/s while farther than d2",
                             "reproduced": bool(waits)},
         "vehicles_1_2_move_on": {"thesis": "vehicles 1 and 2 are allowed to move forward",
-                                 "measured": f"start moving at {rows[0]['starts moving [s]']} s and "
-                                             f"{rows[1]['starts moving [s]']} s, vehicle 3 at {far['starts moving [s]']} s",
+                                 "measured": f"start moving at {rows[0]['starts_moving_s']} s and "
+                                             f"{rows[1]['starts_moving_s']} s, vehicle 3 at {far['starts_moving_s']} s",
                                  "reproduced": bool(front_move)},
         "vehicle_3_moves_when_close": {"thesis": "the motion of vehicle 3 starts only when vehicles 1 and 2 are "
                                                  "sufficiently close",
-                                       "measured": f"starts at {far['starts moving [s]']} s, "
-                                                   f"{far['distance to centroid then [m]']} m from the centroid "
-                                                   f"(initially {far['initial distance to centroid [m]']:.2f} m)",
-                                       "reproduced": bool(moves and far["distance to centroid then [m]"] < coh.d2)},
-        "all_reach_the_goal": {"measured": [rw["time to goal [s]"] for rw in rows], "reproduced": bool(all_goal)},
+                                       "measured": f"starts at {far['starts_moving_s']} s, "
+                                                   f"{far['distance_to_centroid_then_m']} m from the centroid "
+                                                   f"(initially {far['initial_distance_to_centroid_m']:.2f} m)",
+                                       "reproduced": bool(moves and far["distance_to_centroid_then_m"] < coh.d2)},
+        "all_reach_the_goal": {"measured": [rw["time_to_goal_s"] for rw in rows], "reproduced": bool(all_goal)},
     }
     reproduced = {k: v["reproduced"] for k, v in claims.items()}
     summary = {"thesis": THESIS_COHESION, "map": CORRIDOR_MAP, "start": [[p[0], p[1], math.degrees(p[2])]
@@ -499,9 +504,9 @@ def cohesion_wait(runs: int, seed: int, controller: SocialForceParams | None = N
                                                      "goal_reached_fraction", "mode_fractions",
                                                      "max_group_spread_m")},
                "deterministic": "one run; runs and seed are not used"}
-    start3 = far["starts moving [s]"]
+    start3 = far["starts_moving_s"]
     t_end = float(_t(r)[-1])
-    late = [rw["time to goal [s]"] for rw in rows[:2] if rw["time to goal [s]"] is not None]
+    late = [rw["time_to_goal_s"] for rw in rows[:2] if rw["time_to_goal_s"] is not None]
     third = min(late) - 3.0 if late else t_end
     instants = [0.0, start3 if start3 is not None else 0.5 * t_end, third]
     if instants[2] <= instants[1]:

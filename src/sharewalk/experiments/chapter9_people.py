@@ -68,7 +68,7 @@ from ..group.people import ReplayedPeople, ScriptedPeople, ScriptedPerson, TimeS
 from ..group.sim import ENCOUNTER_M, GroupSimSettings, simulate_group
 from ..group.users import GroupUsers
 from ..sim.result import Result
-from .base import ExperimentResult, register
+from .base import NO_PROGRESS, ExperimentResult, Progress, register
 
 USER_SPEED = 1.0
 SHAPES = ("circle", "ellipse", "oval")
@@ -238,19 +238,20 @@ def encounters(r: Result, g: int) -> list[dict[str, Any]]:
 
 
 # ------------------------------------------------------------------ limit-cycle-shapes
-SHAPES_COLUMNS = ["shape", "avoidance starts at x [m]", "distance to obstacle then [m]",
-                  "min distance after x = 0 [m]", "min distance [m]", "max lateral deviation [m]", "side",
-                  "time to goal [s]", "robot [%]"]
+SHAPES_COLUMNS = ["shape", "avoidance_start_x_m", "distance_to_obstacle_then_m",
+                  "min_distance_after_x0_m", "min_distance_m", "max_lateral_deviation_m", "side",
+                  "time_to_goal_s", "robot_percent"]
 
 
 def _shape_run(lc: LimitCycleParams, controller: SocialForceParams | None, forces: ForceParams | None,
                cohesion: CohesionParams | None, users: GroupUserParams | None, group: GroupOptions | None,
-               duration: float) -> Result:
+               duration: float, progress: Progress = NO_PROGRESS) -> Result:
     ctrl = _controller([SHAPES_GOAL], 1, lc, controller, forces, cohesion, group)
     crowd = ScriptedPeople([ScriptedPerson.constant(SHAPES_OBSTACLE, (0.0, 0.0))])
     return simulate_group(ctrl, GroupUsers(["cooperative"], USER_SPEED, users), [SHAPES_START],
                           GroupSimSettings(duration=duration), crowd=crowd,
-                          info={"limit_cycle": _lc_info(lc), "footprint_radius": ctrl.geometry.footprint_radius})
+                          info={"limit_cycle": _lc_info(lc), "footprint_radius": ctrl.geometry.footprint_radius},
+                          progress=progress.simulation(1))
 
 
 def shape_row(name: str, r: Result) -> dict[str, Any]:
@@ -266,20 +267,20 @@ def shape_row(name: str, r: Result) -> dict[str, Any]:
     if len(d):
         m = int(np.argmin(d))
         side = "above (left)" if fy[m] > oy else "below (right)"
-    return {"shape": name, "avoidance starts at x [m]": float(fx[k[0]]) if len(k) else None,
-            "distance to obstacle then [m]": float(d[k[0]]) if len(k) else None,
-            "min distance after x = 0 [m]": float(d[after].min()) if after.any() else None,
-            "min distance [m]": float(d.min()) if len(d) else None, "max lateral deviation [m]": float(dev.max()),
-            "side": side, "time to goal [s]": arrival, "robot [%]": 100.0 * r.metrics["mode_fractions"]["robot"]}
+    return {"shape": name, "avoidance_start_x_m": float(fx[k[0]]) if len(k) else None,
+            "distance_to_obstacle_then_m": float(d[k[0]]) if len(k) else None,
+            "min_distance_after_x0_m": float(d[after].min()) if after.any() else None,
+            "min_distance_m": float(d.min()) if len(d) else None, "max_lateral_deviation_m": float(dev.max()),
+            "side": side, "time_to_goal_s": arrival, "robot_percent": 100.0 * r.metrics["mode_fractions"]["robot"]}
 
 
 @register("limit-cycle-shapes", "One walker past a point obstacle with circular, elliptic and oval limit cycles "
-          "(§9.7.2, Fig 9.11)", "§9.7.2, Fig 9.11", default_runs=1, options=dict(OPTIONS))
+          "(§9.7.2, Fig 9.11)", "§9.7.2, Fig 9.11", default_runs=1, options=dict(OPTIONS), columns=SHAPES_COLUMNS)
 def limit_cycle_shapes(runs: int, seed: int, controller: SocialForceParams | None = None,
                        forces: ForceParams | None = None, cohesion: CohesionParams | None = None,
                        users: GroupUserParams | None = None, group: GroupOptions | None = None,
-                       limit_cycle: LimitCycleParams | None = None, duration: float = SHAPES_DURATION
-                       ) -> ExperimentResult:
+                       limit_cycle: LimitCycleParams | None = None, duration: float = SHAPES_DURATION,
+                       progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """Fig 9.11: one walker from (-8, 0) to (8, 0) past a person standing at (0, 0.15),
     once per shape of the limit cycle (the other constants from ``limit_cycle``) and once
     without (reference). Per run: where the avoidance starts (lateral deviation above 5
@@ -288,23 +289,24 @@ def limit_cycle_shapes(runs: int, seed: int, controller: SocialForceParams | Non
     base = limit_cycle or LimitCycleParams()
     fields = dataclasses.asdict(base)
     results: dict[str, Result] = {}
+    progress.expect(len(SHAPES) + 1)  # one walker per shape, and one without limit cycles
     for shape in SHAPES:
         lc = LimitCycleParams(**{**fields, "shape": shape, "enabled": True})
-        results[shape] = _shape_run(lc, controller, forces, cohesion, users, group, duration)
+        results[shape] = _shape_run(lc, controller, forces, cohesion, users, group, duration, progress)
     results["none (social force only)"] = _shape_run(LimitCycleParams(**{**fields, "enabled": False}), controller,
-                                                     forces, cohesion, users, group, duration)
+                                                     forces, cohesion, users, group, duration, progress)
     rows = [shape_row(name, r) for name, r in results.items()]
     by = {row["shape"]: row for row in rows}
     c, e, o = by["circle"], by["ellipse"], by["oval"]
 
     def earlier(a: dict[str, Any], b: dict[str, Any]) -> bool:
-        xa, xb = a["avoidance starts at x [m]"], b["avoidance starts at x [m]"]
+        xa, xb = a["avoidance_start_x_m"], b["avoidance_start_x_m"]
         return xa is not None and (xb is None or xa < xb)
 
-    starts = (f"avoidance starts at x = {e['avoidance starts at x [m]']} m (ellipse), "
-              f"{o['avoidance starts at x [m]']} m (oval), {c['avoidance starts at x [m]']} m (circle); distance to "
-              f"the obstacle then {e['distance to obstacle then [m]']}, {o['distance to obstacle then [m]']}, "
-              f"{c['distance to obstacle then [m]']} m")
+    starts = (f"avoidance starts at x = {e['avoidance_start_x_m']} m (ellipse), "
+              f"{o['avoidance_start_x_m']} m (oval), {c['avoidance_start_x_m']} m (circle); distance to "
+              f"the obstacle then {e['distance_to_obstacle_then_m']}, {o['distance_to_obstacle_then_m']}, "
+              f"{c['distance_to_obstacle_then_m']} m")
     claims = {
         "ellipse_and_oval_start_earlier": {
             "thesis": "using the ellipse or the oval, the avoidance maneuver starts at larger distance from the "
@@ -317,11 +319,11 @@ def limit_cycle_shapes(runs: int, seed: int, controller: SocialForceParams | Non
             "thesis": "the oval limit cycle maintains the robot further from the obstacle with respect to the ellipse "
                       "in the last part of the maneuver",
             "measured": f"smallest distance to the obstacle after passing x = 0: oval "
-                        f"{o['min distance after x = 0 [m]']} m, ellipse {e['min distance after x = 0 [m]']} m",
+                        f"{o['min_distance_after_x0_m']} m, ellipse {e['min_distance_after_x0_m']} m",
             "criterion": "oval's smallest distance after x = 0 larger than the ellipse's",
-            "reproduced": bool(o["min distance after x = 0 [m]"] is not None
-                               and e["min distance after x = 0 [m]"] is not None
-                               and o["min distance after x = 0 [m]"] > e["min distance after x = 0 [m]"])},
+            "reproduced": bool(o["min_distance_after_x0_m"] is not None
+                               and e["min_distance_after_x0_m"] is not None
+                               and o["min_distance_after_x0_m"] > e["min_distance_after_x0_m"])},
     }
     reproduced = {k: v["reproduced"] for k, v in claims.items()}
     summary = {"thesis": THESIS_SHAPES, "start": list(SHAPES_START), "goal_m": list(SHAPES_GOAL),
@@ -353,11 +355,12 @@ def limit_cycle_shapes(runs: int, seed: int, controller: SocialForceParams | Non
 
 # ------------------------------------------------------------------ pedestrian-crossing
 def _calibration(controller: SocialForceParams | None, forces: ForceParams | None, cohesion: CohesionParams | None,
-                 users: GroupUserParams | None, group: GroupOptions | None, duration: float) -> Result:
+                 users: GroupUserParams | None, group: GroupOptions | None, duration: float,
+                 progress: Progress = NO_PROGRESS) -> Result:
     """The pair's run without people: ``T(x)``."""
     ctrl = _controller([PAIR_GOAL], 2, LimitCycleParams(), controller, forces, cohesion, group)
     return simulate_group(ctrl, GroupUsers(["cooperative"] * 2, USER_SPEED, users), PAIR_START,
-                          GroupSimSettings(duration=duration))
+                          GroupSimSettings(duration=duration), progress=progress.simulation(len(PAIR_START)))
 
 
 def reach_time(r: Result, x: float) -> float:
@@ -398,10 +401,10 @@ def scenarios(T: Any) -> dict[str, list[ScriptedPerson]]:
     }
 
 
-CROSSING_COLUMNS = ["scenario", "limit cycles", "walker 1 passes", "walker 2 passes", "behind (w1, w2)",
-                    "passed behind fraction", "braking episodes", "mode 1-3 entries", "min distance to people [m]",
-                    "pedestrian collisions", "walker collisions", "min walker distance [m]", "time to goal [s]",
-                    "robot [%]"]
+CROSSING_COLUMNS = ["scenario", "limit_cycles", "walker_1_passes", "walker_2_passes", "behind_w1_w2",
+                    "passed_behind_fraction", "braking_episodes", "mode_1_3_entries", "min_distance_to_people_m",
+                    "pedestrian_collisions", "walker_collisions", "min_walker_distance_m", "time_to_goal_s",
+                    "robot_percent"]
 
 
 def _sides(enc: list[dict[str, Any]], w: int) -> str:
@@ -428,35 +431,36 @@ def crossing_row(name: str, on: bool, r: Result, g: int) -> dict[str, Any]:
     nw = np.where(act[:, cols.start:cols.stop], r.log["ctrl.nearest_walker"][:, cols.start:cols.stop], np.inf)
     arrivals = _arrivals(r, cols)
     robot = np.isin(modes[:, cols.start:cols.stop], (1, 3)) & act[:, cols.start:cols.stop]
-    return {"scenario": name, "limit cycles": "on" if on else "off", "walker 1 passes": _sides(enc, 1),
-            "walker 2 passes": _sides(enc, 2),
-            "behind (w1, w2)": ", ".join(
+    return {"scenario": name, "limit_cycles": "on" if on else "off", "walker_1_passes": _sides(enc, 1),
+            "walker_2_passes": _sides(enc, 2),
+            "behind_w1_w2": ", ".join(
                 f"w{e['walker']}P{e['person']}:{'behind' if e['behind'] else 'front'}" for e in enc
                 if e["behind"] is not None) or "-",
-            "passed behind fraction": float(np.mean(behind)) if behind else None,
-            "braking episodes": int(brakes), "mode 1-3 entries": int(entries),
-            "min distance to people [m]": dmin if math.isfinite(dmin) else None, "pedestrian collisions": contacts,
-            "walker collisions": int(np.any(nw < 2.0 * radius)), "min walker distance [m]": float(nw.min()),
-            "time to goal [s]": max(arrivals) if all(a is not None for a in arrivals) else None,
-            "robot [%]": 100.0 * float(robot.sum()) / max(float(act[:, cols.start:cols.stop].sum()), 1.0),
+            "passed_behind_fraction": float(np.mean(behind)) if behind else None,
+            "braking_episodes": int(brakes), "mode_1_3_entries": int(entries),
+            "min_distance_to_people_m": dmin if math.isfinite(dmin) else None, "pedestrian_collisions": contacts,
+            "walker_collisions": int(np.any(nw < 2.0 * radius)), "min_walker_distance_m": float(nw.min()),
+            "time_to_goal_s": max(arrivals) if all(a is not None for a in arrivals) else None,
+            "robot_percent": 100.0 * float(robot.sum()) / max(float(act[:, cols.start:cols.stop].sum()), 1.0),
             "_encounters": enc}
 
 
 @register("pedestrian-crossing", "Two walkers meeting scripted humans: head-on, crossing, overtaking, still, back "
           "and forth, limit cycles on and off (§9.8.3, Figs 9.25-9.30)", "§9.8.3, Figs 9.25-9.30", default_runs=1,
-          options=dict(OPTIONS))
+          options=dict(OPTIONS), columns=CROSSING_COLUMNS)
 def pedestrian_crossing(runs: int, seed: int, controller: SocialForceParams | None = None,
                         forces: ForceParams | None = None, cohesion: CohesionParams | None = None,
                         users: GroupUserParams | None = None, group: GroupOptions | None = None,
                         limit_cycle: LimitCycleParams | None = None, duration: float = CROSSING_DURATION,
-                        only: tuple[str, ...] | None = None) -> ExperimentResult:
+                        only: tuple[str, ...] | None = None, progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """§9.8.3 with scripted humans: the scenarios of :data:`SCENARIOS` (``only``: a subset),
     each a group of one batch, with the limit cycles on and off (module docstring)."""
     base = limit_cycle or LimitCycleParams()
     fields = dataclasses.asdict(base)
-    cal = _calibration(controller, forces, cohesion, users, group, duration)
-    people = scenarios(lambda x: reach_time(cal, x))
     names = [k for k in SCENARIOS if only is None or k in only]
+    progress.expect(len(PAIR_START) * (1 + 2 * len(names)))  # the calibration, then every scenario on and off
+    cal = _calibration(controller, forces, cohesion, users, group, duration, progress)
+    people = scenarios(lambda x: reach_time(cal, x))
     results: dict[str, Result] = {}
     rows: list[dict[str, Any]] = []
     for on in (True, False):
@@ -467,22 +471,22 @@ def pedestrian_crossing(runs: int, seed: int, controller: SocialForceParams | No
         r = simulate_group(ctrl, GroupUsers(["cooperative"] * len(pose), USER_SPEED, users), pose,
                            GroupSimSettings(duration=duration), crowd=crowd,
                            info={"limit_cycle": _lc_info(lc), "footprint_radius": ctrl.geometry.footprint_radius,
-                                 "scenarios": names})
+                                 "scenarios": names}, progress=progress.simulation(len(pose)))
         key = "on" if on else "off"
         results[key] = r
         for g, name in enumerate(names):
             rows.append(crossing_row(name, on, r, g))
-    by = {(row["scenario"], row["limit cycles"]): row for row in rows}
+    by = {(row["scenario"], row["limit_cycles"]): row for row in rows}
     claims: dict[str, Any] = {}
     # no collision with scripted people, limit cycles on
-    on_rows = [row for row in rows if row["limit cycles"] == "on"]
+    on_rows = [row for row in rows if row["limit_cycles"] == "on"]
     claims["no_collision_with_scripted_people"] = {
         "thesis": "the collision does not occur only if the vehicles avoid the obstacles ... the strategy is "
                   "successfully tested (§9.8.3)",
-        "measured": {row["scenario"]: row["pedestrian collisions"] for row in on_rows},
+        "measured": {row["scenario"]: row["pedestrian_collisions"] for row in on_rows},
         "criterion": "no walker-person contact (footprint centre within 0.65 m of a person) in any scenario, "
                      "limit cycles on",
-        "reproduced": all(row["pedestrian collisions"] == 0 for row in on_rows)}
+        "reproduced": all(row["pedestrian_collisions"] == 0 for row in on_rows)}
 
     def sides(row: dict[str, Any], w: int, person: int = 1) -> str | None:
         for e in row["_encounters"]:
@@ -505,7 +509,7 @@ def pedestrian_crossing(runs: int, seed: int, controller: SocialForceParams | No
         same = len(keep) == 2 and keep[0] == keep[1]
         claims["head_on_pair_same_side"] = {
             "thesis": THESIS_CROSSING["head-on pair"],
-            "measured": f"walker 1: {row['walker 1 passes']}; walker 2: {row['walker 2 passes']}",
+            "measured": f"walker 1: {row['walker_1_passes']}; walker 2: {row['walker_2_passes']}",
             "criterion": "both walkers pass both people on one and the same side",
             "reproduced": bool(same)}
     for name in ("crossing single", "crossing pair"):
@@ -513,17 +517,17 @@ def pedestrian_crossing(runs: int, seed: int, controller: SocialForceParams | No
             row = by[(name, "on")]
             claims[f"{name.replace(' ', '_')}_behind"] = {
                 "thesis": THESIS_CROSSING[name],
-                "measured": f"passed behind fraction {row['passed behind fraction']} ({row['behind (w1, w2)']}); "
-                            f"braking episodes {row['braking episodes']}",
+                "measured": f"passed behind fraction {row['passed_behind_fraction']} ({row['behind_w1_w2']}); "
+                            f"braking episodes {row['braking_episodes']}",
                 "criterion": "every walker passes behind every person it meets (passed behind fraction 1)",
-                "reproduced": row["passed behind fraction"] == 1.0}
+                "reproduced": row["passed_behind_fraction"] == 1.0}
     if ("crossing pair", "on") in by:
         row = by[("crossing pair", "on")]
         claims["crossing_pair_braking"] = {
             "thesis": "the braking maneuver is enabled by the automaton ... the vehicles decelerate (Fig 9.29)",
-            "measured": f"brake engaged {row['braking episodes']} times, entries into modes 1-3 "
-                        f"{row['mode 1-3 entries']}",
-            "criterion": "at least one braking episode", "reproduced": row["braking episodes"] > 0}
+            "measured": f"brake engaged {row['braking_episodes']} times, entries into modes 1-3 "
+                        f"{row['mode_1_3_entries']}",
+            "criterion": "at least one braking episode", "reproduced": row["braking_episodes"] > 0}
     if ("overtaking", "on") in by:
         row = by[("overtaking", "on")]
         s1, s2 = sides(row, 1), sides(row, 2)
@@ -543,23 +547,23 @@ def pedestrian_crossing(runs: int, seed: int, controller: SocialForceParams | No
         row = by[("back and forth", "on")]
         claims["back_and_forth_behind"] = {
             "thesis": THESIS_CROSSING["back and forth"],
-            "measured": f"{row['behind (w1, w2)']}; walker 1 passes {sides(row, 1)}, walker 2 {sides(row, 2)}",
+            "measured": f"{row['behind_w1_w2']}; walker 1 passes {sides(row, 1)}, walker 2 {sides(row, 2)}",
             "criterion": "every walker passes behind the person as it meets it",
-            "reproduced": row["passed behind fraction"] == 1.0}
+            "reproduced": row["passed_behind_fraction"] == 1.0}
     reproduced = {k: v["reproduced"] for k, v in claims.items()}
-    comparison = {name: {"min distance on/off [m]": [by[(name, "on")]["min distance to people [m]"],
-                                                       by[(name, "off")]["min distance to people [m]"]],
-                         "collisions on/off": [by[(name, "on")]["pedestrian collisions"],
-                                               by[(name, "off")]["pedestrian collisions"]],
-                         "time to goal on/off [s]": [by[(name, "on")]["time to goal [s]"],
-                                                     by[(name, "off")]["time to goal [s]"]]}
+    comparison = {name: {"min distance on/off [m]": [by[(name, "on")]["min_distance_to_people_m"],
+                                                       by[(name, "off")]["min_distance_to_people_m"]],
+                         "collisions on/off": [by[(name, "on")]["pedestrian_collisions"],
+                                               by[(name, "off")]["pedestrian_collisions"]],
+                         "time to goal on/off [s]": [by[(name, "on")]["time_to_goal_s"],
+                                                     by[(name, "off")]["time_to_goal_s"]]}
                   for name in names}
     summary = {"thesis": THESIS_CROSSING, "start": [list(p) for p in PAIR_START], "goal_m": list(PAIR_GOAL),
                "duration_s": duration, "person_speed_mps": PERSON_SPEED,
                "reach_times_s": {f"x={x:g}": reach_time(cal, x) for x in (9.0, 10.0, 11.0)},
                "people": {k: [{"kind": p.kind, "start": list(p.start), "velocity": list(p.velocity),
                                "period_s": p.period_s} for p in people[k]] for k in names},
-               "encounters": {f"{row['scenario']} / {row['limit cycles']}": row["_encounters"] for row in rows},
+               "encounters": {f"{row['scenario']} / {row['limit_cycles']}": row["_encounters"] for row in rows},
                "on_vs_off": comparison, "claims": claims, "claims_reproduced": reproduced,
                "reproduced": all(reproduced.values()),
                "reason": "; ".join(f"{k}: {'yes' if v else 'NO'}" for k, v in reproduced.items()),
@@ -640,10 +644,10 @@ def crossing_route(recording: Any, length: float) -> dict[str, Any]:
             math.degrees(heading), "poses": poses}
 
 
-REPLAY_COLUMNS = ["recording", "limit cycles", "windows", "collision rate", "contact pairs (every step)",
-                  "min distance median [m]", "min distance p10 [m]", "min distance min [m]", "time to goal median [s]",
-                  "time to goal p90 [s]", "goal reached", "passed behind fraction", "robot [%]", "braking [%]",
-                  "contacts: walker stopped [%]", "contacts: person behind [%]"]
+REPLAY_COLUMNS = ["recording", "limit_cycles", "windows", "collision_rate", "contact_pairs_every_step",
+                  "min_distance_median_m", "min_distance_p10_m", "min_distance_min_m", "time_to_goal_median_s",
+                  "time_to_goal_p90_s", "goal_reached", "passed_behind_fraction", "robot_percent", "braking_percent",
+                  "contacts_walker_stopped_percent", "contacts_person_behind_percent"]
 
 
 def _pct(values: list[float], q: float) -> float | None:
@@ -697,12 +701,13 @@ def contact_kinds(r: Result, contact: float) -> dict[str, Any]:
 
 @register("pedestrian-replay", "Two walkers crossing real pedestrians (ETH, UCY zara01 and univ) over many time "
           "windows, limit cycles on and off (§9.8.3)", "§9.8.3 (ETH scenario)", default_runs=DEFAULT_WINDOWS,
-          options={**OPTIONS, "replay": ReplayOptions})
+          options={**OPTIONS, "replay": ReplayOptions}, columns=REPLAY_COLUMNS)
 def pedestrian_replay(runs: int, seed: int, controller: SocialForceParams | None = None,
                       forces: ForceParams | None = None, cohesion: CohesionParams | None = None,
                       users: GroupUserParams | None = None, group: GroupOptions | None = None,
                       limit_cycle: LimitCycleParams | None = None, replay: ReplayOptions | None = None,
-                      recordings: tuple[str, ...] = tuple(RECORDINGS)) -> ExperimentResult:
+                      recordings: tuple[str, ...] = tuple(RECORDINGS),
+                      progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """Two cooperative walkers crossing each recording of :data:`RECORDINGS` over ``runs``
     time windows (stacked groups: one simulation per recording and limit-cycle setting);
     per recording and setting: the share of windows with a contact, the distribution of
@@ -711,6 +716,7 @@ def pedestrian_replay(runs: int, seed: int, controller: SocialForceParams | None
     opts = replay or ReplayOptions()
     base = pedestrians_dir(opts)
     windows = max(int(runs), 1)
+    progress.expect(len(recordings) * 2 * len(PAIR_START) * windows)  # limit cycles on and off, two walkers a window
     lc_base = limit_cycle or LimitCycleParams()
     fields = dataclasses.asdict(lc_base)
     rows: list[dict[str, Any]] = []
@@ -736,7 +742,8 @@ def pedestrian_replay(runs: int, seed: int, controller: SocialForceParams | None
             r = simulate_group(ctrl, GroupUsers(["cooperative"] * len(pose), USER_SPEED, users), pose,
                                GroupSimSettings(duration=opts.duration, log_every=opts.log_every), crowd=crowd,
                                info={"limit_cycle": _lc_info(lc), "footprint_radius": ctrl.geometry.footprint_radius,
-                                     "recording": name, "window_starts_s": starts.tolist()})
+                                     "recording": name, "window_starts_s": starts.tolist()},
+                               progress=progress.simulation(len(pose)))
             key = f"{name}_{'on' if on else 'off'}"
             timing[key] = time.perf_counter() - t0
             results[key] = r
@@ -747,36 +754,36 @@ def pedestrian_replay(runs: int, seed: int, controller: SocialForceParams | None
             dists = [w["min_distance_m"] for w in wins]
             times = [a for w in wins for a in w["arrivals_s"] if a is not None]
             m = r.metrics
-            rows.append({"recording": name, "limit cycles": "on" if on else "off", "windows": windows,
-                         "collision rate": float(np.mean([w["contact"] for w in wins])),
-                         "contact pairs (every step)": int(m["pedestrian_collisions"]),
-                         "min distance median [m]": _pct(dists, 50), "min distance p10 [m]": _pct(dists, 10),
-                         "min distance min [m]": _pct(dists, 0), "time to goal median [s]": _pct(times, 50),
-                         "time to goal p90 [s]": _pct(times, 90), "goal reached": m["goal_reached_fraction"],
-                         "passed behind fraction": m["passed_behind_fraction"],
-                         "robot [%]": 100.0 * m["mode_fractions"]["robot"],
-                         "braking [%]": 100.0 * m["mode_fractions"]["braking"],
-                         "contacts: walker stopped [%]": 100.0 * kinds[key]["walker_stopped"]
+            rows.append({"recording": name, "limit_cycles": "on" if on else "off", "windows": windows,
+                         "collision_rate": float(np.mean([w["contact"] for w in wins])),
+                         "contact_pairs_every_step": int(m["pedestrian_collisions"]),
+                         "min_distance_median_m": _pct(dists, 50), "min_distance_p10_m": _pct(dists, 10),
+                         "min_distance_min_m": _pct(dists, 0), "time_to_goal_median_s": _pct(times, 50),
+                         "time_to_goal_p90_s": _pct(times, 90), "goal_reached": m["goal_reached_fraction"],
+                         "passed_behind_fraction": m["passed_behind_fraction"],
+                         "robot_percent": 100.0 * m["mode_fractions"]["robot"],
+                         "braking_percent": 100.0 * m["mode_fractions"]["braking"],
+                         "contacts_walker_stopped_percent": 100.0 * kinds[key]["walker_stopped"]
                          / max(kinds[key]["walkers_with_contact"], 1),
-                         "contacts: person behind [%]": 100.0 * kinds[key]["person_behind"]
+                         "contacts_person_behind_percent": 100.0 * kinds[key]["person_behind"]
                          / max(kinds[key]["walkers_with_contact"], 1)})
-    by = {(row["recording"], row["limit cycles"]): row for row in rows}
+    by = {(row["recording"], row["limit_cycles"]): row for row in rows}
     claims: dict[str, Any] = {}
     for name in recordings:
         on, off = by[(name, "on")], by[(name, "off")]
         claims[f"{name}_no_collision"] = {
             "thesis": "the strategy is successfully tested in the presence of moving uncooperative obstacles "
                       "following real human trajectories",
-            "measured": f"collision rate {on['collision rate']:.3f} with limit cycles ({off['collision rate']:.3f} "
-                        f"without) over {windows} windows; smallest distance {on['min distance min [m]']} m",
+            "measured": f"collision rate {on['collision_rate']:.3f} with limit cycles ({off['collision_rate']:.3f} "
+                        f"without) over {windows} windows; smallest distance {on['min_distance_min_m']} m",
             "criterion": "no window with a walker-person contact, limit cycles on",
-            "reproduced": on["collision rate"] == 0.0}
+            "reproduced": on["collision_rate"] == 0.0}
         claims[f"{name}_lc_not_worse"] = {
             "thesis": "(implicit) the limit cycles improve the avoidance over the social force alone",
-            "measured": f"collision rate on {on['collision rate']:.3f} vs off {off['collision rate']:.3f}; median "
-                        f"min distance on {on['min distance median [m]']} vs off {off['min distance median [m]']} m",
+            "measured": f"collision rate on {on['collision_rate']:.3f} vs off {off['collision_rate']:.3f}; median "
+                        f"min distance on {on['min_distance_median_m']} vs off {off['min_distance_median_m']} m",
             "criterion": "collision rate with limit cycles not above the one without",
-            "reproduced": on["collision rate"] <= off["collision rate"]}
+            "reproduced": on["collision_rate"] <= off["collision_rate"]}
     reproduced = {k: v["reproduced"] for k, v in claims.items()}
     summary = {"thesis": THESIS_REPLAY, "windows_per_recording": windows, "duration_s": opts.duration,
                "route_length_m": opts.route_length, "routes": routes, "per_window": per_window,
@@ -794,7 +801,7 @@ def pedestrian_replay(runs: int, seed: int, controller: SocialForceParams | None
                "notes": ["static obstacles of the scenes (ETH's map.png) are not modelled",
                          "passed_behind_fraction counts standing people (no velocity) as 'in front'",
                          "a window's contact and minimum distance are read from the logged rows (every "
-                         "replay.log_every steps); 'contact pairs (every step)' counts over every step"]}
+                         "replay.log_every steps); 'contact_pairs_every_step' counts over every step"]}
 
     def hist_fig(name: str):
         def build():

@@ -4,7 +4,11 @@
 for a group of walkers, chapter 9).
 
 ``log.npz`` is columnar and loads in one call: ``np.load("log.npz")`` gives a mapping of
-``(T, B)`` arrays (for several runs, keys are prefixed ``<run>/``).
+``(T, B)`` arrays (for several runs, keys are prefixed ``<run>/``). With
+``log_format="parquet"`` (``sharewalk run --log-format parquet``; pyarrow, the extra
+``data``) the log of a single run is ``log.parquet`` instead, one row per logged step and
+walker (:mod:`sharewalk.io.parquet`). :func:`load_log` reads either back into the
+``(T, B)`` arrays.
 
 A run that kept no log (``keep_log=False``, ``sharewalk run --no-log``) has only its
 metrics: ``log.npz`` and every figure (they all draw the per-step log) are skipped, and
@@ -63,13 +67,25 @@ NO_LOG = "the run kept no per-step log (keep_log=False, sharewalk run --no-log)"
 NO_FIGURES = "figures not requested (figures=False: sharewalk run --json without --out or --figures)"
 
 
-def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result], *, figures: bool = True) -> OutputFiles:
+#: The formats of the log :func:`write_outputs` writes: ``log.npz`` or ``log.parquet``.
+LOG_FORMATS = ("npz", "parquet")
+
+
+def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result], *, figures: bool = True,
+                  log_format: str = "npz") -> OutputFiles:
     """Write the output files for one run (``runs`` of length 1) or several runs shown
     side by side (metrics keyed by run name): ``metrics.json``, ``log.npz`` and the
     figures. When a run kept no log, only ``metrics.json``: the log and the figures, which
     all draw the log, are listed in the result's ``skipped``. With ``figures=False``,
     ``metrics.json`` and ``log.npz`` only: the figures are listed in ``skipped``
-    (:data:`NO_FIGURES`) and matplotlib is not imported."""
+    (:data:`NO_FIGURES`) and matplotlib is not imported.
+
+    ``log_format="parquet"`` writes ``log.parquet`` instead of ``log.npz`` (one run only;
+    pyarrow, else an ``ImportError`` naming the extra ``data``)."""
+    if log_format not in LOG_FORMATS:
+        raise ValueError(f"log_format: expected one of {list(LOG_FORMATS)}, got {log_format!r}")
+    if log_format == "parquet" and len(runs) != 1:
+        raise ValueError(f"log_format='parquet' writes the log of one run, got {len(runs)} runs")
     out = FsPath(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     names = list(runs)
@@ -86,13 +102,18 @@ def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result], *, figures:
     if not all(r.has_log for r in results):
         files.skipped.update(dict.fromkeys(("log", *names_of_figures), NO_LOG))
         return files
-    files["log"] = out / "log.npz"
-    arrays: dict[str, np.ndarray] = {}
-    for n, r in runs.items():
-        prefix = "" if single else f"{n}/"
-        for k, v in r.log.items():
-            arrays[prefix + k] = v
-    np.savez_compressed(files["log"], **arrays)
+    if log_format == "parquet":
+        from .parquet import write_log
+
+        files["log"] = write_log(out / "log.parquet", results[0].log)
+    else:
+        files["log"] = out / "log.npz"
+        arrays: dict[str, np.ndarray] = {}
+        for n, r in runs.items():
+            prefix = "" if single else f"{n}/"
+            for k, v in r.log.items():
+                arrays[prefix + k] = v
+        np.savez_compressed(files["log"], **arrays)
     if not figures:
         files.skipped.update(dict.fromkeys(names_of_figures, NO_FIGURES))
         return files
@@ -118,6 +139,11 @@ def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result], *, figures:
 
 
 def load_log(path: str | FsPath) -> dict[str, np.ndarray]:
-    """Load a ``log.npz`` into a dict of arrays."""
+    """Load a ``log.npz`` or a ``log.parquet`` (by its suffix) into a dict of ``(T, B)``
+    arrays, as ``result.log``."""
+    if FsPath(path).suffix == ".parquet":
+        from .parquet import read_log
+
+        return read_log(path)
     with np.load(path) as data:
         return {k: data[k] for k in data.files}

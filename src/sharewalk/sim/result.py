@@ -85,6 +85,34 @@ class Result:
         mask = self.log["active"][:, i] > 0.5
         return {k: v[mask, i] for k, v in self.log.items()}
 
+    def to_frame(self) -> Any:
+        """The log as a pandas ``DataFrame`` in long format: one row per logged step and
+        walker, row-major over (row, walker); the columns ``row`` (logged row index),
+        ``walker`` (0..B-1), then every log column by its name (``t``, ``x``, ``y``...,
+        ``ctrl.*``, ``act.*``), its dtype kept. The same table as ``log.parquet``
+        (``sharewalk run --log-format parquet``).
+
+        Needs pandas (the extra ``data``), imported here: ``ImportError`` without it. A
+        run with ``keep_log=False`` has no log (``ValueError``).
+        """
+        self._need_log("Result.to_frame")
+        try:
+            import pandas as pd
+        except ImportError as exc:
+            raise ImportError('Result.to_frame needs pandas, from the optional extra \'data\': '
+                              'pip install "sharewalk[data]"') from exc
+        rows, walkers = self.log["t"].shape
+        columns: dict[str, Any] = {"row": np.repeat(np.arange(rows, dtype=np.int64), walkers),
+                                   "walker": np.tile(np.arange(walkers, dtype=np.int64), rows)}
+        for name, values in self.log.items():
+            if name in ("row", "walker"):
+                raise ValueError(f"log column {name!r} clashes with an index column of the long format")
+            a = np.asarray(values)
+            if a.shape != (rows, walkers):
+                raise ValueError(f"log column {name!r} has the shape {a.shape}, expected (T, B) = {(rows, walkers)}")
+            columns[name] = a.reshape(-1)
+        return pd.DataFrame(columns)
+
     def plot(self, kind: str = "trajectory", **kwargs: Any) -> Figure:
         """A matplotlib ``Figure`` of the run (without pyplot: display it in Jupyter or
         ``fig.savefig(...)``). ``kind``: ``"trajectory"`` (path, obstacles, trajectories
