@@ -40,6 +40,7 @@ LAYERS = {
     "models": 2,
     "control": 3,
     "users": 4, "localization": 4, "devices": 4,
+    "prediction": 4,
     "planning": 5,
     "metrics": 6,
     "sim": 7,
