@@ -105,11 +105,14 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--batch", type=int, default=None, help="override [sim] batch (walkers)")
     run.add_argument("--json", action="store_true",
                      help="print only the metrics, as one JSON object, on stdout; metrics.json and "
-                          "log.npz are still written, the figures only with --out or --figures")
+                          "the log are still written, the figures only with --out or --figures")
     run.add_argument("--figures", action="store_true", help=FIGURES_HELP)
     run.add_argument("--no-log", dest="no_log", action="store_true",
-                     help="keep no per-step log: metrics only (metrics.json; no log.npz and no figures, "
+                     help="keep no per-step log: metrics only (metrics.json; no log file and no figures, "
                           "which draw the log), in memory that does not grow with the duration")
+    run.add_argument("--log-format", dest="log_format", choices=("npz", "parquet"), default="npz",
+                     help="the per-step log as log.npz, (T, B) arrays (default), or log.parquet, one row per "
+                          "logged step and walker (needs pyarrow: pip install \"sharewalk[data]\")")
     exp = sub.add_parser("experiment", help="run a named experiment reproducing a table or figure of the "
                                             "thesis (--list to list them)")
     exp.add_argument("name", nargs="?", help="experiment name")
@@ -140,12 +143,34 @@ def _parser() -> argparse.ArgumentParser:
     params = sub.add_parser("params", help="list every scenario key with its default, unit and "
                                            "thesis source")
     params.add_argument("--json", action="store_true", help="print the list as one JSON object")
+    from .sweep.command import add_arguments as sweep_arguments
+
+    sweep_arguments(sub.add_parser("sweep", help="run a parameter sweep (a grid or list over scenario keys x seeds "
+                                                 "x user populations) on a process pool or a Dask cluster, into one "
+                                                 "Parquet table"))
+    env = sub.add_parser("env", help="run a policy in the Gymnasium environment of a scenario "
+                                     "(sharewalk/SharedControl-v0; the extra rl)")
+    _env_arguments(env)
     return p
+
+
+def _env_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``sharewalk env`` (those of :mod:`sharewalk.envs.command`, declared
+    here so that ``--help`` does not import Gymnasium)."""
+    p.add_argument("scenario", nargs="?", default=None,
+                   help="scenario TOML file (its [controller] is ignored; an [env] table sets the environment); "
+                        "default: the demo")
+    p.add_argument("--policy", choices=("threshold", "random"), default="threshold", help="the agent (default threshold)")
+    p.add_argument("--episodes", type=int, default=8, help="episodes to run (default 8)")
+    p.add_argument("--batch", type=int, default=4, help="walkers stepped at once by the vector env (default 4)")
+    p.add_argument("--seed", type=int, default=0, help="reset seed (walker i: seed + i)")
+    p.add_argument("--check", action="store_true", help="run gymnasium's check_env on the environment first")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
 
 
 def cmd_experiment(args: argparse.Namespace) -> int:
     from .experiments import EXPERIMENTS, run_experiment, write_experiment
-    from .experiments.base import build_options, markdown_table
+    from .experiments.base import build_options, column_unit, markdown_table
     from .io.outputs import json_ready
 
     if args.list or not args.name:
@@ -161,7 +186,8 @@ def cmd_experiment(args: argparse.Namespace) -> int:
 
             sys.stdout.write(json.dumps(json_ready({n: {"reproduces": e.reproduces, "title": e.title,
                                                         "options": {k: config_values(v)
-                                                                    for k, v in e.defaults().items()}}
+                                                                    for k, v in e.defaults().items()},
+                                                        "columns": {c: column_unit(c) for c in e.columns}}
                                                     for n, e in EXPERIMENTS.items()})) + "\n")
         return EXIT_OK
     if args.name not in EXPERIMENTS:
@@ -172,15 +198,18 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         raise CommandLineError("--seed: expected an integer >= 0")
     settings = parse_settings(args.settings)
     build_options(EXPERIMENTS[args.name], settings)  # bad settings exit 2 before the run
-    with err_console.status(f"running {args.name}", spinner="line"):
-        result = run_experiment(args.name, runs=args.runs, seed=args.seed, settings=settings)
+    update, close = _runs_progress(args.name)
+    try:
+        result = run_experiment(args.name, runs=args.runs, seed=args.seed, settings=settings, progress=update)
+    finally:
+        close()
     out = FsPath(args.out) if args.out else FsPath("out") / "experiments" / args.name
     files = _writing(out, lambda: write_experiment(result, out))
     if args.json:
-        sys.stdout.write(json.dumps(json_ready({"experiment": result.name, "rows": result.rows,
+        sys.stdout.write(json.dumps(json_ready({"experiment": result.name, "rows": result.rows, "units": result.units,
                                                 **result.summary})) + "\n")
     else:
-        sys.stdout.write(markdown_table(result.rows, result.columns))
+        sys.stdout.write(markdown_table(result.rows, result.columns, result.units))
         sys.stdout.write("wrote " + ", ".join(str(f) for f in files) + "\n")
     return EXIT_OK
 
@@ -365,6 +394,23 @@ def _progress(enabled: bool) -> tuple[Callable[[float], None] | None, Callable[[
     return update, close
 
 
+def _runs_progress(name: str) -> tuple[Callable[[float, float], None], Callable[[], None]]:
+    """The ``progress(done, total)`` of an experiment: a transient bar on stderr with the
+    walker-runs done and expected, the elapsed time and an estimate of the time left."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+    bar = Progress(TextColumn(escape(name)), BarColumn(),
+                   TextColumn("{task.completed:.0f}/{task.total:.0f} runs"), TimeElapsedColumn(),
+                   TimeRemainingColumn(), console=err_console.console, transient=True)
+    task = bar.add_task(name, total=0.0)  # the experiment declares its walker-runs as it learns them
+    bar.start()
+
+    def update(done: float, total: float) -> None:
+        bar.update(task, completed=done, total=total)
+
+    return update, bar.stop
+
+
 def _run_scenario(scenario: Scenario, *, seed: int | None, batch: int | None,
                   show_progress: bool, keep_log: bool = True) -> Result:
     from .sim.scenario import simulate
@@ -405,10 +451,11 @@ def _flat(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]:
     return out
 
 
-def _finish(runs: dict[str, Result], out: FsPath, as_json: bool, figures: bool = True) -> None:
+def _finish(runs: dict[str, Result], out: FsPath, as_json: bool, figures: bool = True,
+            log_format: str = "npz") -> None:
     from .io.outputs import json_ready, write_outputs
 
-    files = _writing(out, lambda: write_outputs(out, runs, figures=figures))
+    files = _writing(out, lambda: write_outputs(out, runs, figures=figures, log_format=log_format))
     if as_json:
         metrics = next(iter(runs.values())).metrics if len(runs) == 1 else {
             n: r.metrics for n, r in runs.items()}
@@ -426,6 +473,12 @@ def cmd_run(args: argparse.Namespace) -> int:
         raise CommandLineError("--batch: expected an integer >= 1")
     if args.seed is not None and args.seed < 0:
         raise CommandLineError("--seed: expected an integer >= 0")
+    if args.log_format == "parquet":  # refused before the run, not after it
+        from .io.parquet import INSTALL_HINT, have_pyarrow
+
+        if not have_pyarrow():
+            raise CommandLineError(f"--log-format parquet: needs pyarrow, from the optional extra 'data' "
+                                   f"({INSTALL_HINT})")
     from .group.scenario import is_group_scenario
     from .sim.scenario import parse_scenario, read_scenario_file
 
@@ -435,7 +488,7 @@ def cmd_run(args: argparse.Namespace) -> int:
         return _run_group(data, args, out)
     scenario = parse_scenario(data, source=str(FsPath(args.scenario)))
     result = _run_scenario(scenario, seed=args.seed, batch=args.batch, show_progress=True, keep_log=not args.no_log)
-    _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args))
+    _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args), log_format=args.log_format)
     return EXIT_OK
 
 
@@ -455,7 +508,7 @@ def _run_group(data: dict[str, Any], args: argparse.Namespace, out: FsPath) -> i
         close()
     if args.no_log:
         result = dataclasses.replace(result, log={})
-    _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args))
+    _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args), log_format=args.log_format)
     return EXIT_OK
 
 
@@ -484,6 +537,45 @@ def cmd_demo(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_sweep(args: argparse.Namespace) -> int:
+    from .sweep.command import run_command
+
+    return run_command(args, out_console.console, err_console.console)
+
+
+def cmd_env(args: argparse.Namespace) -> int:
+    try:
+        from .envs.command import run
+    except ImportError as exc:
+        raise CommandLineError(str(exc)) from None
+    from .io.outputs import json_ready
+
+    try:
+        report = run(args)
+    except ValueError as exc:
+        if isinstance(exc, InputError):
+            raise
+        raise CommandLineError(str(exc)) from None
+    if args.json:
+        sys.stdout.write(json.dumps(json_ready(report)) + "\n")
+        return EXIT_OK
+    table = Table(title=f"{report['policy']} policy on {report['scenario']} ({report['vehicle']}, "
+                        f"{report['action_kind']} actions)", title_justify="left")
+    keys = ["return", "duration_s", "mean_abs_lateral_error_m", "robot_authority_fraction", "interventions",
+            "collisions", "completed"]
+    table.add_column("walker", justify="right")
+    for k in keys:
+        table.add_column(k, justify="right")
+    for r in [*report["episodes"], {"walker": "mean", **report["mean"]}]:
+        table.add_row(str(r["walker"]), *(f"{r[k]:.4g}" if isinstance(r[k], float) else str(r[k]) for k in keys))
+    out_console.print(table)
+    for warning in report.get("check_env_warnings") or ():
+        out_console.print(f"check_env: {warning}", markup=False)
+    if "check_env_warnings" in report:
+        out_console.print("check_env: passed", markup=False)
+    return EXIT_OK
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = _parser()
     args = parser.parse_args(argv)
@@ -498,16 +590,16 @@ def main(argv: Sequence[str] | None = None) -> int:
         except ValueError as exc:
             raise CommandLineError(str(exc)) from None
         commands = {"run": cmd_run, "demo": cmd_demo, "params": cmd_params, "experiment": cmd_experiment,
-                    "plan": cmd_plan, "maps": cmd_maps}
+                    "plan": cmd_plan, "maps": cmd_maps, "sweep": cmd_sweep, "env": cmd_env}
         return commands[args.command](args)
     except InputError as exc:  # a scenario (ScenarioError) or a map file (MapError)
         from .sim.scenario import ScenarioError
 
         kind = "invalid scenario" if isinstance(exc, ScenarioError) else "invalid input"
-        err_console.print(f"error: {kind}\n{exc}", markup=False)
+        err_console.print(f"error: {kind}\n{exc}", markup=False, soft_wrap=True)
         return EXIT_INPUT
     except CommandLineError as exc:
-        err_console.print(f"error: {exc}", markup=False)
+        err_console.print(f"error: {exc}", markup=False, soft_wrap=True)
         return EXIT_INPUT
     except KeyboardInterrupt:
         err_console.print("interrupted", markup=False)

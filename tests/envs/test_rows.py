@@ -69,5 +69,5 @@ def test_tree_operations_keep_types_and_copy_arrays():
 def test_states_that_differ_where_they_are_not_per_walker_are_refused():
     with pytest.raises(ValueError, match="not per walker"):
         stack_rows([np.arange(3.0), np.arange(3.0) + 1])
-    with pytest.raises(TypeError, match="object"):
-        stack_rows([object(), object()])
+    with pytest.raises(TypeError, match="of type object"):
+        stack_rows([object(), 3])

@@ -18,18 +18,6 @@ from .policies import policy_for, run_episodes
 from .shared_control import SharedControlEnv, SharedControlVectorEnv, load_env_scenario
 
 
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", nargs="?", default=None,
-                   help="scenario TOML file (its [controller] is ignored; an [env] table sets the environment); "
-                        "default: the demo")
-    p.add_argument("--policy", choices=("threshold", "random"), default="threshold", help="the agent (default threshold)")
-    p.add_argument("--episodes", type=int, default=8, help="episodes to run (default 8)")
-    p.add_argument("--batch", type=int, default=4, help="walkers stepped at once (default 4)")
-    p.add_argument("--seed", type=int, default=0, help="reset seed (walker i: seed + i)")
-    p.add_argument("--check", action="store_true", help="run gymnasium's check_env on the environment first")
-    p.add_argument("--json", action="store_true", help="print one JSON object")
-
-
 def run(args: argparse.Namespace) -> dict[str, Any]:
     """The episodes' records and their means (bad options: ``ValueError`` naming the option)."""
     for name, value in (("episodes", args.episodes), ("batch", args.batch)):

@@ -11,7 +11,8 @@ environment that resets walkers one at a time needs two operations on such state
 Both keep each walker exactly as its own single state would have evolved (the random
 streams included), which is what makes a vector environment of ``B`` walkers equal to
 ``B`` single environments. A leaf they do not know (an object that is neither an array, a
-tuple, a random stream, ``None`` nor a plain scalar) is an error naming its type.
+tuple, a random stream, ``None``, a plain scalar nor a part of the same type for every
+walker, such as the law a ``follow`` user steers with) is an error naming its type.
 """
 
 from __future__ import annotations
@@ -60,6 +61,10 @@ def stack_rows(states: list[Any]) -> Any:
         if any(s != first for s in states[1:]):
             raise ValueError(f"a scalar state ({first!r}) differs between walkers")
         return first
+    if all(type(s) is type(first) for s in states[1:]):
+        # a part, not a state: the law a ``follow`` user steers with (parts keep no state of
+        # their own, the contract of sharewalk.contract; their state is in the arrays beside)
+        return first
     raise TypeError(f"cannot assemble a batch from a state of type {type(first).__name__}")
 
 
@@ -84,6 +89,6 @@ def replace_rows(state: Any, rows: NDArray[np.intp], fresh: Any, batch: int) -> 
         return state
     if _is_tuple(state):
         return _rebuild(state, [replace_rows(a, rows, b, batch) for a, b in zip(state, fresh, strict=True)])
-    if isinstance(state, _SCALARS):
+    if isinstance(state, _SCALARS) or type(state) is type(fresh):  # scalars, and parts (stack_rows)
         return state
     raise TypeError(f"cannot replace walkers in a state of type {type(state).__name__}")
