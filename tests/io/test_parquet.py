@@ -10,26 +10,13 @@ import duckdb
 import numpy as np
 import pytest
 
+from helpers import SMALL_SCENARIO
 from sharewalk.cli import main
 from sharewalk.io.outputs import load_log
 from sharewalk.io.parquet import read_log, write_log
 
-SCENARIO = """
-[sim]
-dt_s = 0.007
-duration_s = 2.0
-seed = 1
-batch = 3
-[path]
-waypoints = [[0, 0], [4, 1], [8, 0], [12, 2]]
-[vehicle]
-model = "unicycle"
-pose = [0.0, 0.3, 5.0]
-[user]
-model = "drift"
-[controller]
-strategy = "path_following"
-"""
+#: The shared small scenario, three walkers.
+SCENARIO = SMALL_SCENARIO.format(localization="").replace("batch = 2", "batch = 3")
 
 
 @pytest.fixture(scope="module")
