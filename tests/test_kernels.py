@@ -12,7 +12,7 @@ import pytest
 import sharewalk.control  # noqa: F401  (registers the control kernels)
 import sharewalk.control.stiffness  # noqa: F401  (the steering kernels)
 import sharewalk.group.field  # noqa: F401  (the obstacle-force kernel of chapter 9)
-import sharewalk.group.people  # noqa: F401  (the replayed pedestrians of §9.8.3)
+import sharewalk.people  # noqa: F401  (the replayed and reactive pedestrians of §9.8.3)
 import sharewalk.group.sim  # noqa: F401  (the group loop's statistics)
 import sharewalk.group.step  # noqa: F401  (the social-force step of chapter 9)
 import sharewalk.group.users  # noqa: F401  (the users of §9.8)

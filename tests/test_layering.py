@@ -39,7 +39,7 @@ LAYERS = {
     "geometry": 1,
     "models": 2,
     "control": 3,
-    "users": 4, "localization": 4, "devices": 4,
+    "users": 4, "localization": 4, "devices": 4, "people": 4,
     "prediction": 4,
     "planning": 5,
     "metrics": 6,

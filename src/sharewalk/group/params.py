@@ -19,38 +19,7 @@ import math
 from dataclasses import dataclass
 
 from .._params import ParameterError, param, validate
-
-
-@dataclass(frozen=True, kw_only=True)
-class ForceParams:
-    """``[forces]``: the social-force constants (§9.4, §9.5.2).
-
-    Magnitudes: ``|F_a| = kappa_a``; ``|F_obs| = (u0_obs / r_obs) exp(-d_obs / r_obs)``;
-    ``|F_h| = (u0_h / r_h) exp(-d_h / r_h)``. The defaults make an obstacle's push equal
-    the attraction 0.15 m from the footprint disc (d = 0.55 m), 0.29 at a 1.6 m door's
-    centre (each jamb), 0.04 in the middle of a 2.4 m corridor; and another walker's push
-    equal the attraction with 0.2 m between two footprint discs (d = 1.0 m), 0.19 at
-    1.5 m.
-    """
-
-    kappa_a: float = param(1.0, unit="", symbol="kappa_a", source="§9.4 (U_a = kappa_a d_wp); the unit of the field",
-                           doc="attraction to the current waypoint: |F_a| = kappa_a", gt=0.0, le=1e3)
-    u0_obs: float = param(3.13, unit="", symbol="U_0^obs", source="§9.4; chosen (|F_obs| = kappa_a at d = 0.55 m)",
-                          doc="strength of the obstacles' potential U_0 exp(-d/R)", ge=0.0, le=1e4)
-    r_obs: float = param(0.2, unit="m", symbol="R_obs", source="§9.4; chosen",
-                         doc="range of the obstacles' potential", gt=0.0, le=10.0)
-    u0_h: float = param(8.4, unit="", symbol="U_0^h", source="§9.4; chosen (|F_h| = kappa_a at d = 1.0 m)",
-                        doc="strength of another walker's potential", ge=0.0, le=1e4)
-    r_h: float = param(0.3, unit="m", symbol="R_h", source="§9.4; chosen",
-                       doc="range of another walker's potential", gt=0.0, le=10.0)
-    vortex: bool = param(True, unit="", source="§9.5.2",
-                         doc="add each obstacle's vortex field (its repulsion turned 90 deg towards the waypoint)")
-    obstacle_range: float = param(2.5, unit="m", symbol="", source="chosen (exp(-2.5/0.2) = 4e-6 of U_0/R)",
-                                  doc="obstacles farther than this exert no force (the field is cut off)",
-                                  gt=0.0, le=100.0)
-
-    def __post_init__(self) -> None:
-        validate(self)
+from ..people import ForceParams  # noqa: F401  (re-exported: defined beside the people it also pushes)
 
 
 @dataclass(frozen=True, kw_only=True)
