@@ -253,7 +253,7 @@ def route_groups() -> dict[str, list[tuple[str, str, type, bool]]]:
     from sharewalk.sim.keys import parameter_groups
 
     pages = {"controller": [], "vehicle": [], "sim": [], "path-and-map": [], "users": [], "localization": [],
-             "faults": [], "group": []}
+             "faults": [], "replanning": [], "group": []}
     for is_group, groups in ((False, parameter_groups()), (True, group_parameter_groups())):
         for section, selector, cls in groups:
             top = section.split(".")[0]
@@ -446,6 +446,9 @@ KEY_PAGES = {
                      "default), wheel odometry or the odometry corrected by a landmark EKF. The EKF needs landmarks: "
                      "`landmarks`, `landmark_spacing_m`, `landmark_grid_m` or a `[map]` with `[[landmarks]]` tables."),
     "faults": ("`[faults]`", "Sensor and actuator faults injected in a run (`sharewalk.sim.faults`)."),
+    "replanning": ("`[replanning]`", "Re-planning the path around the people the walker predicts (thesis §3.3): "
+                   "with `[[obstacles_moving]]` or `[pedestrians]` in a single-walker scenario (their keys are those "
+                   "of a [group scenario](../../group-scenarios.md)), one walker (`sim.batch = 1`)."),
     "group": ("Group scenario keys", "The sections of a [group scenario](../../group-scenarios.md) (thesis "
               "chapter 9); the `[controller]` keys are on the [`social_force`](../strategies/social_force.md) page "
               "and the `[user]` keys on the [users](users.md#group-scenarios) page."),
@@ -454,6 +457,7 @@ KEY_PAGES = {
 
 #: Modules whose docstring a key page shows after its introduction (what the section adds to the metrics...).
 KEY_PAGE_MODULES = {"localization": ("Metrics", "sharewalk.metrics.estimation"),
+                    "replanning": ("How it works", "sharewalk.planning.reactive"),
                     "faults": ("Faults", "sharewalk.sim.faults")}
 
 

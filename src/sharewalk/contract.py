@@ -11,7 +11,9 @@ nowhere found by ``getattr`` or by the name of a vehicle:
 * a :class:`User` (a simulated person) decides what they do from the truth and the cues
   they feel;
 * an :class:`Estimator` (localization) gives the pose the controller sees;
-* a :class:`GroupController` guides groups of walkers together (chapter 9).
+* a :class:`GroupController` guides groups of walkers together (chapter 9);
+* a :class:`Replanner` changes a walker's path while it runs (§3.3), handing the
+  strategy the new path through its :class:`FrameCarrying` state.
 
 Parts may inherit the small base classes that hold the defaults (:class:`ControllerBase`)
 or declare every attribute themselves; :mod:`sharewalk.testing` checks any of them, the
@@ -150,6 +152,39 @@ class GroupController(Controller, Protocol):
     geometry: Any
 
     def arrived(self, state: Any) -> NDArray[np.bool_]: ...
+
+
+@runtime_checkable
+class FrameCarrying(Protocol):
+    """The state of a path-following strategy: a named tuple whose field ``s`` is the
+    abscissa of its dynamic Frenet frame (2.10) [m], so that a re-planner can hand it a
+    new path (:meth:`Replanner.retarget`) by remapping ``s``. Every registered strategy's
+    state is one."""
+
+    s: FloatArray
+
+    def _replace(self, **changes: Any) -> Any: ...
+
+
+@runtime_checkable
+class Replanner(Protocol):
+    """What the single-walker loop needs from a re-planner (thesis §3.3,
+    :class:`~sharewalk.planning.reactive.ReactiveReplanner`): ``init(people)`` (the
+    columns of the crowd), ``step(state, t, pose, v, s, people, path) -> (state, new path
+    or None)`` at every control step (it keeps its own schedule), ``retarget(controller,
+    state, old_path, new_path) -> (controller, state)`` to hand the strategy the new path,
+    and its ``metrics(state)`` and ``info(state)``."""
+
+    def init(self, people: int) -> Any: ...
+
+    def step(self, state: Any, t: float, pose: tuple[float, float, float], v: float, s: float,
+             people: FloatArray | None, path: Any) -> tuple[Any, Any]: ...
+
+    def retarget(self, controller: Any, state: Any, old_path: Any, new_path: Any) -> tuple[Any, Any]: ...
+
+    def metrics(self, state: Any) -> dict[str, Any]: ...
+
+    def info(self, state: Any) -> dict[str, Any]: ...
 
 
 class ControllerBase:

@@ -73,6 +73,13 @@ class ForceParams:
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
+#: A person's body radius [m]: a walker's footprint within this of a person's centre is a
+#: contact (``pedestrian_collisions``).
+PERSON_RADIUS_M = 0.25
+#: A walker and a person whose centres come within this [m] have met (an encounter).
+ENCOUNTER_M = 3.0
+
+
 #: Annotation interval of the BIWI/ETH and UCY files [s] (README: "2.5 fps").
 ANNOTATION_INTERVAL_S = 0.4
 #: Default ``max_gap_s``: two annotations of one person farther apart than this (two
@@ -1005,7 +1012,7 @@ class ReactivePeople:
         out[~state.present] = np.nan
         return out
 
-__all__ = ["ANNOTATION_INTERVAL_S", "FORMATS", "MAX_GAP_S", "SCRIPTED_KINDS", "Crowd", "ForceParams", "PedestrianFileError",
-           "ReactiveParams", "ReactivePeople", "ReactiveState", "Recording", "ReplayedPeople", "ScriptedPeople",
-           "ScriptedPerson", "TimeState", "load_recording", "reactive_step", "reactive_step_reference", "replay_observe",
-           "replay_observe_reference"]
+__all__ = ["ANNOTATION_INTERVAL_S", "ENCOUNTER_M", "PERSON_RADIUS_M", "FORMATS", "MAX_GAP_S", "SCRIPTED_KINDS", "Crowd",
+           "ForceParams", "PedestrianFileError", "ReactiveParams", "ReactivePeople", "ReactiveState", "Recording",
+           "ReplayedPeople", "ScriptedPeople", "ScriptedPerson", "TimeState", "load_recording", "reactive_step",
+           "reactive_step_reference", "replay_observe", "replay_observe_reference"]

@@ -38,6 +38,7 @@ from ..geometry.path import Path
 from ..kernels import kernel
 from ..metrics.core import compute_metrics
 from ..models.acceleration import AccelerationWalker, AccelState
+from ..people import ENCOUNTER_M, PERSON_RADIUS_M  # noqa: F401  (ENCOUNTER_M re-exported)
 from ..sim.result import Result
 from . import consensus
 from .controller import MODE_BRAKING, MODE_ROBOT, MODE_ROBOT_MINIMUM, MODE_USER, StepSignals
@@ -65,7 +66,7 @@ class GroupSimSettings:
                                   ge=1, le=MAX_STEPS)
     stop_on_collision: bool = param(True, unit="", doc="stop a walker when its footprint touches an obstacle "
                                                        "or another walker's")
-    person_radius: float = param(0.25, unit="m", symbol="", source="chosen (a person's body disc)",
+    person_radius: float = param(PERSON_RADIUS_M, unit="m", symbol="", source="chosen (a person's body disc)",
                                  doc="a walker's footprint within this of a person's centre is a contact "
                                      "(pedestrian_collisions)", gt=0.0, le=2.0)
 
@@ -346,9 +347,6 @@ def _route(waypoints: FloatArray, pose: FloatArray) -> Path:
     return polyline_route(np.vstack([pose[:, :2].mean(axis=0), waypoints]))
 
 
-#: A walker and a person whose closest approach is within this [m] had an encounter
-#: (counted by ``passed_behind_fraction``).
-ENCOUNTER_M = 3.0
 #: A person slower than this [m/s] at the closest approach has no "behind".
 MOVING_MPS = 0.2
 

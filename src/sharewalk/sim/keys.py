@@ -94,6 +94,9 @@ def parameter_groups() -> list[tuple[str, str, type]]:
     groups += [("localization", 'model = "odometry"', OdometryParams)]
     groups += [("localization", 'model = "ekf"', EkfParams), ("localization", 'model = "ekf"', LandmarkSensorParams)]
     groups += [("faults", "", FaultParams)]
+    from ..planning.reactive import ReplanningParams  # (planning is imported when the keys are listed)
+
+    groups += [("replanning", "", ReplanningParams)]
     return groups
 
 

@@ -38,7 +38,7 @@ from numpy.typing import NDArray
 
 from .. import kernels
 from .._params import ParameterError, param, validate
-from ..contract import Command, Controller
+from ..contract import Command, Controller, FrameCarrying
 from ..control.approach import DEFAULT_APPROACH_GAIN, TanhApproach
 from ..devices import device_metric_names, simulated_devices
 from ..geometry import sampled
@@ -48,6 +48,7 @@ from ..kernels import as_batch, jitable, kernel, prange
 from ..metrics.core import DeviceCounter, LogStatistics, step_metric_classes
 from ..metrics.estimation import EstimationStatistics
 from ..models.walkers import Walker
+from ..people import ENCOUNTER_M, PERSON_RADIUS_M
 from .faults import FaultInjector, FaultParams
 from .result import Result, compute_metrics
 from .world import World
@@ -89,6 +90,9 @@ class SimSettings:
     stop_at_path_end: bool = param(True, unit="", doc="stop a walker when it passes the normal line at the "
                                                       "path end (completed if within goal_tolerance)")
     stop_on_collision: bool = param(True, unit="", doc="stop a walker when it collides")
+    person_radius: float = param(PERSON_RADIUS_M, unit="m", symbol="", source="chosen (a person's body disc)",
+                                 doc="with moving people: a walker's footprint within this of a person's centre is "
+                                     "a contact (pedestrian_collisions)", gt=0.0, le=2.0)
     global_projection_every: int = param(
         25, unit="", symbol="", source="chosen",
         doc="steps between global closest-point searches of the logged static frame "
@@ -142,7 +146,8 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
                      progress: Callable[[float], None] | None = None,
                      info: dict[str, Any] | None = None,
                      memory_budget: int | None = None, faults: FaultParams | None = None,
-                     writers: Sequence[LogWriter] | None = None, keep_log: bool = True) -> Result:
+                     writers: Sequence[LogWriter] | None = None, keep_log: bool = True,
+                     crowd: Any = None, replanner: Any = None) -> Result:
     """Simulate a batch of walkers on one path.
 
     Parameters
@@ -194,6 +199,22 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         Writers (:mod:`sharewalk.sim.writers`: ``begin``, ``write(row)``, ``end``) that
         receive every logged row, whatever ``keep_log``; e.g.
         :class:`~sharewalk.sim.writers.NpzWriter` streams the log to disk.
+    crowd : Crowd, optional
+        Moving people (:class:`~sharewalk.people.Crowd`: scripted, replayed or reacting;
+        walker ``i`` is group ``i`` of one walker, so a replayed recording gives each
+        walker its own window). Controllers see them in ``Observation.people``
+        (``(B, P, 4)``); users do not. The metrics add ``min_pedestrian_distance_m``
+        (footprint centre to a person's centre), ``pedestrian_collisions`` (walker-person
+        pairs closer than the footprint radius plus ``settings.person_radius``) and
+        ``pedestrian_encounters`` (pairs within 3 m); ``result.info["people"]`` holds the
+        logged ``(T, B, P)`` arrays ``x``, ``y``, ``vx``, ``vy``.
+    replanner : Replanner, optional
+        Re-plans the path around the predicted people (§3.3,
+        :class:`~sharewalk.planning.reactive.ReactiveReplanner`; needs ``crowd`` and one
+        walker: each walker's path becomes its own). Called at every step before the
+        static frame; a new path is handed to the strategy (``replanner.retarget``) and
+        followed from then on; ``result.path`` is the last one. Its metrics (``replans``,
+        ``added_length_m``, ``waits``) join the run's, its ``info()`` the result's info.
     keep_log : bool
         Keep the log in memory as ``result.log`` (default), one row every
         :meth:`SimSettings.log_interval` steps. With ``False`` no log is kept
@@ -211,9 +232,12 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
     if not np.all(np.isfinite(pose)):
         raise ValueError("initial poses must be finite")
     kernels.activate()  # a run is many steps: the compiled kernels (backend auto) pay off
+    if replanner is not None and (len(pose) != 1 or crowd is None):
+        raise ValueError("re-planning gives a walker its own path around the people it predicts: simulate one walker "
+                         "(batch 1) with a crowd")
     kwargs = dict(seed=seed, world=world, monitor_approach_gain=monitor_approach_gain, walker_offset=walker_offset,
                   estimator=estimator, devices=devices, progress=progress, info=info, faults=faults,
-                  writers=tuple(writers or ()), keep_log=bool(keep_log))
+                  writers=tuple(writers or ()), keep_log=bool(keep_log), crowd=crowd, replanner=replanner)
     budget = default_memory_budget() if memory_budget is None else int(memory_budget)
     if _lower_bound_bytes(settings, len(pose), keep_log) > min(PROBE_THRESHOLD_BYTES, budget / 4):
         need = estimate_run_bytes(path, walker, user, controller, pose, settings, world=world, estimator=estimator,
@@ -228,7 +252,8 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
               monitor_approach_gain: float, walker_offset: int, estimator: Any,
               devices: dict[str, Any] | None, progress: Callable[[float], None] | None,
               info: dict[str, Any] | None, faults: FaultParams | None = None,
-              writers: tuple[LogWriter, ...] = (), keep_log: bool = True) -> Result:
+              writers: tuple[LogWriter, ...] = (), keep_log: bool = True, crowd: Any = None,
+              replanner: Any = None) -> Result:
     """The loop of :func:`simulate_walkers`, without the memory check."""
     batch = len(pose)
     injector = FaultInjector(faults, batch, seed, walker_offset) if faults is not None and faults.any else None
@@ -273,6 +298,13 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
         w.begin(batch, settings.steps // every + 1, every)
     report_every = max(1, settings.steps // 100)
 
+    # moving people (walker i is group i of one walker) and the re-planner around them
+    crowd_state = crowd.init(batch) if crowd is not None else None
+    people = crowd.observe(crowd_state) if crowd is not None else None  # (B, P, 4)
+    pair_min = np.full((batch, crowd.size), np.inf) if crowd is not None else None
+    people_log: list[FloatArray] = []
+    rp_state = replanner.init(crowd.size) if replanner is not None else None
+
     proj = path.project(state.x, state.y)
     stop_at_end = settings.stop_at_path_end
     end_s = path.length - 1e-9
@@ -281,6 +313,16 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
     steps_all = 0  # steps every walker was active (added to steps_run at the end)
     for k in range(settings.steps):
         t = k * dt
+        if rp_state is not None and active[0]:  # re-planning around the predicted people (one walker)
+            s_frame = ctrl_state.s if isinstance(ctrl_state, FrameCarrying) else proj.s
+            rp_state, new_path = replanner.step(rp_state, t, (float(state.x[0]), float(state.y[0]),
+                                                              float(state.theta[0])), float(v_meas[0]),
+                                                float(np.asarray(s_frame)[0]), people[0], path)
+            if new_path is not None:
+                controller, ctrl_state = replanner.retarget(controller, ctrl_state, path, new_path)
+                path = new_path
+                proj = path.project(state.x, state.y)
+                end_s = path.length - 1e-9
         # the static frame, tracked continuously; a global search now and then lets it jump
         # to a truly closer branch of the path (never to an equally close one)
         # = path.project_near(state.x, state.y, proj.s), with the logged errors theta~, e_theta
@@ -315,6 +357,10 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
         if not n_active:
             break
 
+        if people is not None:  # the walkers' closest approach to every person (centre to centre)
+            cx, cy = walker.geometry.footprint_centre(state)
+            d = np.hypot(people[:, :, 0] - cx[:, None], people[:, :, 1] - cy[:, None])
+            pair_min = np.where(active[:, None], np.fmin(pair_min, d), pair_min)
         obs_true = walker.observe(state, t, v_meas, omega_meas, actuated)
         user_state, intent = user.step(user_state, obs_true, dt, cues)
         intent = intent.masked(active)
@@ -327,6 +373,8 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
             obs_ctrl = obs_ctrl._replace(phi=obs_true.phi, phi_rate=obs_true.phi_rate, actuated=actuated)
         if injector is not None:
             obs_ctrl = injector.observe(t, obs_ctrl, active, dt)
+        if people is not None:
+            obs_ctrl = obs_ctrl._replace(people=people)
         ctrl_state, command = controller.step(ctrl_state, obs_ctrl, dt)
         applied = command
         if settings.delay_steps:
@@ -383,6 +431,8 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
                 row.update(events)
             for w in sinks:
                 w.write(row)
+            if people is not None and keep_log:
+                people_log.append(people.copy())
             if events_new:
                 events, events_new = no_events, False
         if est_state is not None:  # the true pose after the step, for simulated absolute sensors (landmarks)
@@ -393,6 +443,9 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
                     events = {k: np.where(made, now[k], v) for k, v in events.items()}
                     events_new = True
         cues = applied.actuators  # what the devices do now, felt by the user next step
+        if crowd is not None:  # the people move (reactive ones see the walkers' footprint centres)
+            crowd_state = crowd.step(crowd_state, t, dt, np.column_stack(walker.geometry.footprint_centre(new_state)), 1)
+            people = crowd.observe(crowd_state)
         state = new_state
         actuated = motion.actuated
         v_meas = motion.v if motion.v_meas is None else motion.v_meas
@@ -418,11 +471,25 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
     if estimator is not None:  # e.g. the EKF's landmark set, for the figures
         for key, value in estimator.info().items():
             meta.setdefault(key, value)
+    if crowd is not None and people_log:
+        kept = np.stack(people_log)  # (T, B, P, 4)
+        meta["people"] = {"x": kept[..., 0], "y": kept[..., 1], "vx": kept[..., 2], "vy": kept[..., 3],
+                          "radius_m": settings.person_radius}
+    if replanner is not None:
+        meta.update(replanner.info(rp_state))
     metrics, per_walker = compute_metrics(stats, path_length=path.length, dt=dt,
                                           completed=completed, collided=collided,
                                           min_clearance=min_clearance if world is not None else None,
                                           devices=counters, steps=steps_run, step_dt=dt,
                                           step_metrics=accumulators)
+    if pair_min is not None:
+        metrics.update(pedestrian_pair_metrics(pair_min, walker.geometry.footprint_radius + settings.person_radius))
+        for i, m in enumerate(per_walker):
+            m.update(pedestrian_pair_metrics(pair_min[i:i + 1], walker.geometry.footprint_radius
+                                             + settings.person_radius))
+    if replanner is not None:
+        metrics.update(replanner.metrics(rp_state))
+        per_walker[0].update(replanner.metrics(rp_state))
     if injector is not None:
         metrics.update(injector.metrics())
         for i, m in enumerate(per_walker):
@@ -437,6 +504,17 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
 
 
 ArrayLike2D = Sequence[Sequence[float]] | NDArray[np.float64]
+
+
+def pedestrian_pair_metrics(pair_min: FloatArray, contact_m: float) -> dict[str, Any]:
+    """From each walker-person pair's closest approach ``(B, P)`` [m] (centre to centre;
+    inf: never both there): ``min_pedestrian_distance_m`` (None without anybody),
+    ``pedestrian_collisions`` (pairs closer than ``contact_m``) and
+    ``pedestrian_encounters`` (pairs within :data:`~sharewalk.people.ENCOUNTER_M`)."""
+    seen = np.isfinite(pair_min)
+    return {"min_pedestrian_distance_m": float(pair_min[seen].min()) if seen.any() else None,
+            "pedestrian_collisions": int((seen & (pair_min < contact_m)).sum()),
+            "pedestrian_encounters": int((seen & (pair_min < ENCOUNTER_M)).sum())}
 
 
 def monitor_errors_reference(theta: FloatArray, theta_d: FloatArray, l_y: FloatArray, k: float) -> tuple[FloatArray, ...]:

@@ -96,12 +96,22 @@ class Scenario:
     faults: FaultParams | None = None
     source: str | None = None
     raw: dict[str, Any] = dataclasses.field(default_factory=dict)
+    #: ``crowd_for(batch)``: the moving people of ``[[obstacles_moving]]`` and
+    #: ``[pedestrians]`` for ``batch`` walkers (walker ``i`` replays its own window), or None.
+    crowd_for: Callable[[int], Any] | None = None
+    #: ``[replanning]`` (re-planning around the predicted people, §3.3), or None.
+    replanning: Any = None
+    #: The map the path was planned on (the detours of re-planning avoid it too), or None.
+    map_data: Any = None
+    #: ``controller_for(path)``: the strategy built for another path as for this one.
+    controller_for: Callable[[Path], Any] | None = None
 
     def replace(self, **changes: Any) -> Scenario:
         return dataclasses.replace(self, **changes)
 
 
-_SECTIONS = ("sim", "path", "vehicle", "user", "controller", "map", "localization", "faults")
+_SECTIONS = ("sim", "path", "vehicle", "user", "controller", "map", "localization", "faults", "replanning",
+             "obstacles_moving", "pedestrians")
 
 
 # ---------------------------------------------------------------- one parse function per section
@@ -290,6 +300,35 @@ def _parse_faults(sec: dict[str, Any], problems: Problems) -> FaultParams | None
     return build_params(FaultParams, sec, ("faults",), problems) if sec else None
 
 
+def _parse_replanning(sec: dict[str, Any], problems: Problems) -> Any:
+    """``[replanning]``: re-planning around the predicted people (``None`` without it)."""
+    if not sec:
+        return None
+    from ..planning.reactive import ReplanningParams
+
+    return build_params(ReplanningParams, sec, ("replanning",), problems)
+
+
+def _parse_people(data: dict[str, Any], source: str | None, settings: SimSettings, replanning: Any, batch: int,
+                  problems: Problems) -> Callable[[int], Any] | None:
+    """``[[obstacles_moving]]`` and ``[pedestrians]`` (:mod:`.crowds`) as ``crowd_for(batch)``;
+    re-planning needs them, and one walker."""
+    from .crowds import crowd_factory, parse_moving, parse_pedestrians
+
+    scripted = parse_moving(data.get("obstacles_moving"), problems)
+    recorded = parse_pedestrians(section(data, "pedestrians", problems, required=False), source, settings.duration,
+                                 None, problems)
+    crowd_for = crowd_factory(scripted, recorded)
+    if replanning is not None and replanning.enabled:
+        if crowd_for is None:
+            problems.append(("replanning.enabled", "re-planning avoids moving people: add [[obstacles_moving]] or "
+                                                   "[pedestrians], or set enabled = false"))
+        if batch != 1:
+            problems.append(("sim.batch", f"re-planning gives each walker its own path: expected 1, got {batch} (run "
+                                          "several seeds, or a sweep, instead)"))
+    return crowd_for
+
+
 def _parse_controller(sec: dict[str, Any], path: Path | None, geometry: WalkerGeometry | None,
                       walker: Walker | None, problems: Problems) -> tuple[str | None, Any]:
     """``[controller]``: the registered strategy, checked against the walker."""
@@ -340,14 +379,30 @@ def parse_scenario(data: dict[str, Any], source: str | None = None) -> Scenario:
                                              problems)
     _annotate_clearance(data.get("controller"), path, world, problems)
     steering = _user_for_walker(user, geometry, walker, problems)
+    replanning = _parse_replanning(section(data, "replanning", problems, required=False), problems)
+    crowd_for = _parse_people(data, source, settings, replanning, run.batch, problems)
     if problems:
         raise ScenarioError(problems, source)
+    controller_sec = dict(data.get("controller") or {})
+
+    def controller_for(new_path: Path) -> Any:
+        """The scenario's strategy for another path (a re-planned one), built as for the first."""
+        _annotate_clearance(controller_sec, new_path, world, [])
+        rebuilt: Problems = []
+        strategy_name = str(controller_sec.get("strategy"))
+        keys = {k: v for k, v in controller_sec.items() if k != "strategy"}  # (as select() leaves them)
+        ctrl = _build_strategy(STRATEGIES[strategy_name], new_path, keys, ("controller",), rebuilt, geometry)
+        if rebuilt:  # pragma: no cover - the same keys built the first controller
+            raise ScenarioError(rebuilt, source)
+        return ctrl
+
     assert path is not None and walker is not None and steering is not None and user.speed is not None
     approach = DEFAULT_APPROACH_GAIN if controller.approach_gain is None else controller.approach_gain
     return Scenario(path=path, walker=walker, user=SimulatedUser(path, user.speed, steering),
                     controller=controller, strategy=strategy or "", pose=pose, settings=settings,
                     seed=run.seed, batch=run.batch, world=world, monitor_approach_gain=approach,
-                    estimator=estimator, faults=faults, source=source, raw=data)
+                    estimator=estimator, faults=faults, source=source, raw=data, crowd_for=crowd_for,
+                    replanning=replanning, map_data=map_data, controller_for=controller_for)
 
 
 def _annotate_clearance(sec: Any, path: Path | None, world: World | None, problems: list[tuple[str, str]]) -> None:
@@ -469,6 +524,16 @@ def simulate(scenario: Scenario, *, seed: int | None = None, batch: int | None =
     """
     b = scenario.batch if batch is None else int(batch)
     pose = np.tile(np.asarray(scenario.pose, dtype=float), (b, 1))
+    crowd = scenario.crowd_for(b) if scenario.crowd_for is not None else None
+    replanner = None
+    if scenario.replanning is not None and scenario.replanning.enabled:
+        if b != 1:
+            raise ScenarioError([("sim.batch", f"re-planning gives each walker its own path: expected 1, got {b}")],
+                                scenario.source)
+        from ..planning.reactive import ReactiveReplanner
+
+        replanner = ReactiveReplanner(scenario.replanning, scenario.controller_for, geometry=scenario.walker.geometry,
+                                      person_radius=scenario.settings.person_radius, map=scenario.map_data)
     info = {"strategy": scenario.strategy, "vehicle": scenario.walker.name,
             "source": scenario.source}
     try:
@@ -477,7 +542,8 @@ def simulate(scenario: Scenario, *, seed: int | None = None, batch: int | None =
                                 seed=scenario.seed if seed is None else int(seed),
                                 world=scenario.world, monitor_approach_gain=scenario.monitor_approach_gain,
                                 estimator=scenario.estimator, progress=progress, info=info,
-                                faults=scenario.faults, keep_log=keep_log, writers=list(writers) or None)
+                                faults=scenario.faults, keep_log=keep_log, writers=list(writers) or None,
+                                crowd=crowd, replanner=replanner)
     except ResourceLimitError as exc:
         key = {"batch": "sim.batch", "duration": "sim.duration_s"}[exc.key]
         raise ScenarioError([(key, str(exc))], scenario.source) from None
