@@ -193,7 +193,7 @@ def time_controller(calls: int, warmup: int) -> dict[str, Any]:
 def reactive_crowd(people: int = CROWD_PEOPLE, seed: int = 0) -> Any:
     """``people`` :class:`ReactivePeople` in two counterflows across the crossing route
     (half north from ``y`` in [-14, 5] m, half south from [9, 28] m, goals 34 m ahead)."""
-    from sharewalk.group.people import ReactivePeople
+    from sharewalk.people import ReactivePeople
 
     rng = np.random.default_rng(seed)
     north = people // 2
@@ -236,7 +236,7 @@ def crowd_figures(quick: bool) -> dict[str, Any]:
     duration = 8.0 if quick else 25.0
     out: dict[str, Any] = {}
     if os.path.isfile(UNIV):
-        from sharewalk.group.people import ReplayedPeople, load_recording
+        from sharewalk.people import ReplayedPeople, load_recording
 
         replay = ReplayedPeople(load_recording(UNIV), [UNIV_T0], max_people=CROWD_PEOPLE)
         r = time_crowd(replay, GroupSimSettings(duration=duration, log_every=SPARSE_LOG), 2 if quick else 5)

@@ -42,7 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
-from sharewalk.group.people import load_recording
+from sharewalk.people import load_recording
 from sharewalk.prediction import ConstantVelocity, SceneContext, SocialForcePredictor, evaluate, windows_from_tracks
 
 DEFAULT_DATA = "/work/shared/data/pedestrians"

@@ -53,7 +53,8 @@ rst_to_markdown = _load_sibling("griffe_roles").rst_to_markdown
 #: The public packages of the API reference, in the order of the nav.
 API_PACKAGES = ("sharewalk", "sharewalk.geometry", "sharewalk.models", "sharewalk.control", "sharewalk.users",
                 "sharewalk.sim", "sharewalk.metrics", "sharewalk.localization", "sharewalk.planning", "sharewalk.group",
-                "sharewalk.testing", "sharewalk.contract", "sharewalk.envs")
+                "sharewalk.testing", "sharewalk.contract", "sharewalk.envs",
+                "sharewalk.prediction", "sharewalk.people")
 
 #: Generated pages of the last configuration: src_uri -> Markdown.
 PAGES: dict[str, str] = {}

@@ -12,12 +12,12 @@ import pytest
 import sharewalk.control  # noqa: F401  (registers the control kernels)
 import sharewalk.control.stiffness  # noqa: F401  (the steering kernels)
 import sharewalk.group.field  # noqa: F401  (the obstacle-force kernel of chapter 9)
-import sharewalk.people  # noqa: F401  (the replayed and reactive pedestrians of §9.8.3)
 import sharewalk.group.sim  # noqa: F401  (the group loop's statistics)
 import sharewalk.group.step  # noqa: F401  (the social-force step of chapter 9)
 import sharewalk.group.users  # noqa: F401  (the users of §9.8)
 import sharewalk.localization  # noqa: F401  (the odometry kernel)
 import sharewalk.models.acceleration  # noqa: F401  (the chapter-9 walker)
+import sharewalk.people  # noqa: F401  (the replayed and reactive pedestrians of §9.8.3)
 import sharewalk.sim  # noqa: F401  (registers every kernel the loop uses)
 from sharewalk import kernels
 from sharewalk.control import laws

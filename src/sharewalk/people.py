@@ -1014,5 +1014,5 @@ class ReactivePeople:
 
 __all__ = ["ANNOTATION_INTERVAL_S", "ENCOUNTER_M", "PERSON_RADIUS_M", "FORMATS", "MAX_GAP_S", "SCRIPTED_KINDS", "Crowd",
            "ForceParams", "PedestrianFileError", "ReactiveParams", "ReactivePeople", "ReactiveState", "Recording",
-           "ReplayedPeople", "ScriptedPeople", "ScriptedPerson", "TimeState", "load_recording", "reactive_step",
-           "reactive_step_reference", "replay_observe", "replay_observe_reference"]
+           "ReplayedPeople", "ScriptedPeople", "ScriptedPerson", "TimeState", "load_recording",
+           "reactive_step_reference", "replay_observe_reference"]

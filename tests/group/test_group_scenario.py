@@ -251,8 +251,8 @@ def test_there_are_group_examples():
 
 
 # ---------------------------------------------------------------- moving people, limit cycles
-from sharewalk.group.people import ReactivePeople, ReplayedPeople, ScriptedPeople  # noqa: E402
 from sharewalk.group.scenario import CombinedCrowd, group_parameter_groups  # noqa: E402
+from sharewalk.people import ReactivePeople, ReplayedPeople, ScriptedPeople  # noqa: E402
 
 PEOPLE_METRICS = ("min_pedestrian_distance_m", "pedestrian_collisions", "pedestrian_encounters",
                   "passed_behind_fraction")

@@ -9,7 +9,7 @@ import pytest
 from helpers import pedestrian_data
 from sharewalk import kernels
 from sharewalk.errors import InputError
-from sharewalk.group.people import (
+from sharewalk.people import (
     Crowd,
     PedestrianFileError,
     ReactivePeople,

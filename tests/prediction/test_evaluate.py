@@ -84,7 +84,7 @@ def test_duplicate_rows_are_refused():
 @pytest.mark.skipif(not ETH.is_file(), reason=f"the shared pedestrian data is missing ({ETH}); "
                     "set $SHAREWALK_PEDESTRIANS")
 def test_eth_scores_are_plausible():
-    from sharewalk.group.people import load_recording
+    from sharewalk.people import load_recording
 
     rec = load_recording(ETH)
     t0 = time.perf_counter()

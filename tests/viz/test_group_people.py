@@ -9,9 +9,9 @@ from matplotlib.figure import Figure
 from sharewalk.group.controller import SocialForceController
 from sharewalk.group.limit_cycles import oval_rho
 from sharewalk.group.params import LimitCycleParams
-from sharewalk.group.people import ScriptedPeople, ScriptedPerson
 from sharewalk.group.sim import GroupSimSettings, simulate_group
 from sharewalk.group.users import GroupUsers
+from sharewalk.people import ScriptedPeople, ScriptedPerson
 from sharewalk.viz.group import (
     animate_group,
     limit_cycle_curve,

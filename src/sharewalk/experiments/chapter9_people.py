@@ -64,9 +64,9 @@ from .._params import param, validate
 from ..errors import InputError
 from ..group.controller import SocialForceController
 from ..group.params import CohesionParams, ForceParams, GroupOptions, GroupUserParams, LimitCycleParams, SocialForceParams
-from ..group.people import ReplayedPeople, ScriptedPeople, ScriptedPerson, TimeState, load_recording
 from ..group.sim import ENCOUNTER_M, GroupSimSettings, simulate_group
 from ..group.users import GroupUsers
+from ..people import ReplayedPeople, ScriptedPeople, ScriptedPerson, TimeState, load_recording
 from ..sim.result import Result
 from .base import NO_PROGRESS, ExperimentResult, Progress, register
 
