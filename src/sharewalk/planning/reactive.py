@@ -20,14 +20,18 @@ its own schedule:
    person_radius + margin + margin_growth tau``: the margin grows with the prediction's
    error, about 0.1 m per second of horizon on ETH (``benchmarks/bench_prediction.py``).
 3. **Re-planning** on a conflict: the obstacle is the convex hull of the conflicting
-   people's predicted positions over the instants of the conflict (one instant more on
-   each side), each a disc of radius ``person_radius + margin + margin_growth tau``; the
-   local detour of :func:`~sharewalk.planning.replan.replan_around` replaces the
-   stretch it blocks (the comfort cost and the curvature bound of the planner, G1 joints
-   with the old path, the map's obstacles avoided). Where no detour is safe, the walker
-   **waits**: the path is kept and the event counted (``waits``); none of the plants of
-   chapters 5-7 can slow its user down (the user pushes the walker), so the wait is left
-   to the user, who is told by the tablet (the metric).
+   people's predicted positions at the instants of the conflict (where they will be when
+   the walker gets there), each a disc of radius ``person_radius + margin +
+   margin_growth tau``; the local detour of :func:`~sharewalk.planning.replan.replan_around`
+   replaces the stretch it blocks (the comfort cost and the curvature bound of the
+   planner, G1 joints with the old path, the map's obstacles avoided). The detour is
+   checked against every predicted person; one that meets somebody is planned again with
+   them added (three attempts), and one that still conflicts is taken only if its first
+   conflict comes later than the old path's. Where no detour is safe (a person within
+   the clearance now, or no way around), the walker **waits**: the path is kept and the
+   event counted (``waits``); none of the plants of chapters 5-7 can slow its user down
+   (the user pushes the walker), so the wait is left to the user, who is told by the
+   tablet (the metric).
 4. **Handing over**: :meth:`retarget` builds the strategy for the new path
    (``controller_for``, the scenario's own constructor) and moves its dynamic frame's
    abscissa to the new path (:func:`~sharewalk.planning.replan.remap_abscissa`): since
@@ -61,6 +65,10 @@ from .planner import PlanningError
 from .replan import remap_abscissa, replan_around
 
 FloatArray = NDArray[np.float64]
+
+#: Detours planned for one conflict: the first, then again with the people the previous
+#: one met.
+DETOUR_ATTEMPTS = 3
 
 #: ``[replanning] predictor``: the predictors by name.
 PREDICTORS: dict[str, Callable[[], Any]] = {"constant_velocity": ConstantVelocity, "social_force": SocialForcePredictor}
@@ -183,22 +191,49 @@ class ReactiveReplanner:
         if conflict is None:
             return state, None
         persons, k_lo, k_hi = conflict
-        polygon = self.obstacle(predicted, taus, persons, k_lo, k_hi)
-        event = {"t": float(t), "s": float(s), "people": persons.tolist(), "polygon": np.asarray(polygon.exterior.coords),
-                 "predicted": predicted[persons]}
-        try:
-            plan = replan_around(path, polygon, walker_s=float(s), map=self.map, params=self.planner_params,
-                                 geometry=self.geometry)
-        except PlanningError as exc:
+        event = {"t": float(t), "s": float(s), "people": persons.tolist(), "predicted": predicted[persons]}
+        plan, reason, polygon = self.detour(predicted, taus, path, s, v, conflict)
+        event["polygon"] = np.asarray(polygon.exterior.coords) if polygon is not None else np.zeros((0, 2))
+        if plan is None:
             state.waits += 1
-            state.events.append({**event, "kind": "wait", "reason": str(exc)})
-            return state, None
-        if plan.detour is None:  # the obstacle does not block the path after all
+            state.events.append({**event, "kind": "wait", "reason": reason})
             return state, None
         state.replans += 1
         state.added_length += plan.path.length - path.length
         state.events.append({**event, "kind": "replan", "path": plan.path})
         return state, plan.path
+
+    def detour(self, predicted: FloatArray, taus: FloatArray, path: Path, s: float, v: float,
+               conflict: tuple[NDArray[np.intp], int, int]) -> tuple[Any, str, Any]:
+        """A detour of ``path`` clear of every predicted person, or ``(None, why, obstacle)``.
+
+        The obstacle is made of the conflicting people's discs at the conflicting instants
+        (:meth:`obstacle`); a detour that meets somebody else, or the same person at other
+        instants, is planned again with their discs added (:data:`DETOUR_ATTEMPTS` in all). A
+        detour that still conflicts is taken only if its first conflict comes later than
+        the old path's (the walker gains time to re-plan again); else the walker waits."""
+        if conflict[1] == 0:  # somebody is within the clearance now: no detour can start
+            return None, "a person is already within the clearance", self.obstacle(predicted, taus, *conflict)
+        parts = [self.obstacle(predicted, taus, *conflict)]
+        best = None
+        for _ in range(DETOUR_ATTEMPTS):
+            polygon = shapely.unary_union(parts)
+            if polygon.geom_type != "Polygon":
+                polygon = polygon.convex_hull
+            try:
+                plan = replan_around(path, polygon, walker_s=float(s), map=self.map, params=self.planner_params,
+                                     geometry=self.geometry)
+            except PlanningError as exc:
+                return best, str(exc), polygon
+            if plan.detour is None:  # the obstacle does not block the path after all
+                return None, "the obstacle does not block the path", polygon
+            again = self.conflicts(predicted, taus, plan.path, s, v)
+            if again is None:
+                return plan, "", polygon
+            if again[1] > conflict[1]:
+                best = plan  # later than the old path's: better than waiting
+            parts.append(self.obstacle(predicted, taus, *again))
+        return best, "every detour meets somebody", polygon
 
     # ------------------------------------------------------------ the parts of a check
     def predict(self, history: FloatArray, pose: tuple[float, float, float], v: float
@@ -245,12 +280,11 @@ class ReactiveReplanner:
 
     def obstacle(self, predicted: FloatArray, taus: FloatArray, persons: NDArray[np.intp], k_lo: int, k_hi: int
                  ) -> Any:
-        """The convex hull of the conflicting people's discs over the conflict's instants
-        (one more on each side)."""
+        """The convex hull of the conflicting people's discs at the conflict's instants
+        (where they will be when the walker gets there)."""
         p = self.params
-        lo, hi = max(k_lo - 1, 0), min(k_hi + 1, len(taus) - 1)
         discs = []
-        for k in range(lo, hi + 1):
+        for k in range(k_lo, k_hi + 1):
             r = self.person_radius + p.margin + p.margin_growth * taus[k]
             for j in persons:
                 if np.isfinite(predicted[j, k]).all():
