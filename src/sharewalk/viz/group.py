@@ -677,18 +677,23 @@ def animate_group(result: Result, path: str | FsPath, *, fps: int = 20, speed: f
                 ax.draw_artist(artist)
             yield np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
 
-    width, height = canvas.get_width_height()
+    return write_frames(out, frames(), canvas.get_width_height(), fps, write_mp4)
+
+
+def write_frames(out: Any, frames: Any, size: tuple[int, int], fps: float, write_mp4: Any) -> Any:
+    """Write RGB ``frames`` (an iterable of ``(H, W, 3)`` arrays of canvas ``size``) to
+    ``out``: an MP4 through ``write_mp4`` (imageio-ffmpeg's writer), or a GIF (Pillow)
+    when it is None. Returns ``out``."""
     if write_mp4 is not None:
-        gen = write_mp4(str(out), (width, height), fps=fps, macro_block_size=1, quality=6)
+        gen = write_mp4(str(out), size, fps=fps, macro_block_size=1, quality=6)
         gen.send(None)
-        for frame in frames():
+        for frame in frames:
             gen.send(np.ascontiguousarray(frame))
         gen.close()
     else:
         from PIL import Image
 
-        images = [Image.fromarray(frame).quantize(colors=64, method=Image.Quantize.MEDIANCUT) for frame in frames()]
+        images = [Image.fromarray(frame).quantize(colors=64, method=Image.Quantize.MEDIANCUT) for frame in frames]
         images[0].save(out, save_all=True, append_images=images[1:], duration=int(round(1000 / fps)), loop=0,
                        optimize=False)
     return out
-

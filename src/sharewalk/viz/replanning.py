@@ -35,7 +35,16 @@ from matplotlib.patches import Circle, Patch, Polygon
 from ..geometry.path import Path
 from ..models.walkers import initial_state
 from ..sim.result import Result
-from .group import ANIMATION_DPI, ANIMATION_SIZE, MAX_FRAMES, PERSON_ARROW_S, PERSON_COLOUR, PERSON_TRAIL_S, _mp4_writer
+from .group import (
+    ANIMATION_DPI,
+    ANIMATION_SIZE,
+    MAX_FRAMES,
+    PERSON_ARROW_S,
+    PERSON_COLOUR,
+    PERSON_TRAIL_S,
+    _mp4_writer,
+    write_frames,
+)
 from .plots import USER_COLOUR, subplots
 
 ORIGINAL_COLOUR = "0.35"
@@ -304,17 +313,4 @@ def animate_replanning(result: Result, path: str | FsPath, original: Path, *, ge
                 ax.draw_artist(artist)
             yield np.asarray(canvas.buffer_rgba())[:, :, :3].copy()
 
-    width, height = canvas.get_width_height()
-    if write_mp4 is not None:
-        gen = write_mp4(str(out), (width, height), fps=fps, macro_block_size=1, quality=6)
-        gen.send(None)
-        for frame in frames():
-            gen.send(np.ascontiguousarray(frame))
-        gen.close()
-    else:
-        from PIL import Image
-
-        images = [Image.fromarray(frame).quantize(colors=64, method=Image.Quantize.MEDIANCUT) for frame in frames()]
-        images[0].save(out, save_all=True, append_images=images[1:], duration=int(round(1000 / fps)), loop=0,
-                       optimize=False)
-    return out
+    return write_frames(out, frames(), canvas.get_width_height(), fps, write_mp4)
