@@ -207,7 +207,8 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         (footprint centre to a person's centre), ``pedestrian_collisions`` (walker-person
         pairs closer than the footprint radius plus ``settings.person_radius``) and
         ``pedestrian_encounters`` (pairs within 3 m); ``result.info["people"]`` holds the
-        logged ``(T, B, P)`` arrays ``x``, ``y``, ``vx``, ``vy``.
+        logged ``(T, B, P)`` arrays ``x``, ``y``, ``vx``, ``vy`` (float32, with the log: 16
+        bytes per walker, person and logged row).
     replanner : Replanner, optional
         Re-plans the path around the predicted people (§3.3,
         :class:`~sharewalk.planning.reactive.ReactiveReplanner`; needs ``crowd`` and one
@@ -431,8 +432,8 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
                 row.update(events)
             for w in sinks:
                 w.write(row)
-            if people is not None and keep_log:
-                people_log.append(people.copy())
+            if people is not None and keep_log:  # (float32: mm at 100 km; the log of many walkers stays small)
+                people_log.append(people.astype(np.float32))
             if events_new:
                 events, events_new = no_events, False
         if est_state is not None:  # the true pose after the step, for simulated absolute sensors (landmarks)
