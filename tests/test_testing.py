@@ -156,3 +156,16 @@ def test_the_group_checker_catches_a_batch_that_mixes_its_groups():
 
     with pytest.raises(ContractError, match="a batch of G groups must equal G single groups"):
         check_group_controller(Mixed([[5.0, 5.0]], 2))
+
+
+def test_the_walker_checker_catches_a_hold_that_does_not_stop_the_walker():
+    from sharewalk.models import DiffDriveWalker, UnicycleWalker
+
+    class FakeHold(UnicycleWalker):
+        def hold_command(self, batch):  # authority, but a unicycle's robot only turns it
+            z = np.zeros(batch)
+            return Command(authority=np.ones(batch), omega=z)
+
+    with pytest.raises(ContractError, match="hold_command"):
+        check_walker(FakeHold())
+    check_walker(DiffDriveWalker())  # its motors stop it

@@ -173,7 +173,8 @@ class Replanner(Protocol):
     columns of the crowd), ``step(state, t, pose, v, s, people, path) -> (state, new path
     or None)`` at every control step (it keeps its own schedule), ``retarget(controller,
     state, old_path, new_path) -> (controller, state)`` to hand the strategy the new path,
-    and its ``metrics(state)`` and ``info(state)``."""
+    ``waiting(state)`` (no detour is safe: the loop holds a walker that can stop its user,
+    :meth:`WalkerPlant.hold_command`), and its ``metrics(state)`` and ``info(state)``."""
 
     def init(self, people: int) -> Any: ...
 
@@ -181,6 +182,8 @@ class Replanner(Protocol):
              people: FloatArray | None, path: Any) -> tuple[Any, Any]: ...
 
     def retarget(self, controller: Any, state: Any, old_path: Any, new_path: Any) -> tuple[Any, Any]: ...
+
+    def waiting(self, state: Any) -> bool: ...
 
     def metrics(self, state: Any) -> dict[str, Any]: ...
 
@@ -231,6 +234,12 @@ class WalkerPlant(Protocol):
 
     def observe(self, state: Any, t: float, v: FloatArray, omega: FloatArray,
                 actuated: FloatArray | None = None) -> Observation: ...
+
+    def hold_command(self, batch: int) -> Command | None:
+        """The command that stops the walker whatever its user does (a re-planner's
+        wait), or ``None`` for a walker that cannot stop its user (brakes that block one
+        wheel at a time, steering motors, a passive rollator)."""
+        ...
 
 
 @runtime_checkable

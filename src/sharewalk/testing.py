@@ -213,6 +213,21 @@ def check_walker(walker: Any, *, batch: int = 4, steps: int = 10, dt: float = 0.
             _fail(name, f"two runs from the same seed differ at step {k}: not deterministic")
     if not np.allclose(first[-1].v, intent.v, rtol=0, atol=1e-9):
         _fail(name, "a released walker (authority 0) must move at its user's forward speed")
+    hold = walker.hold_command(batch)
+    if hold is not None:  # the command of a re-planner's wait must stop the walker whatever its user does
+        state = walker.init(pose, seed=1)
+        for _ in range(int(round(HOLD_WITHIN_S / dt))):
+            state, motion = walker.step(state, intent, hold, dt)
+        if not np.all(np.abs(motion.v) < HOLD_SPEED_MPS):
+            _fail(name, f"hold_command() must stop the walker within {HOLD_WITHIN_S:g} s (|v| < {HOLD_SPEED_MPS:g} "
+                        f"m/s) whatever its user does; got v = {motion.v}")
+
+
+#: A walker's hold command (:meth:`~sharewalk.contract.WalkerPlant.hold_command`) stops it
+#: within this time [s] ...
+HOLD_WITHIN_S = 1.0
+#: ... to below this speed [m/s].
+HOLD_SPEED_MPS = 0.05
 
 
 def check_registered_strategies(report: Callable[[str], None] | None = None) -> None:

@@ -149,3 +149,28 @@ def test_bad_replanning_input_exits_2_naming_the_key(tmp_path, capsys, replannin
     assert main(["run", str(f), "--json"]) == 2
     err = capsys.readouterr().err
     assert key in err and "s.toml" in err
+
+
+def _diff_drive_run(rp, duration=6.0):
+    from sharewalk.models import DiffDriveWalker
+
+    walker = DiffDriveWalker()
+    user = SimulatedUser(PATH, ConstantSpeed(mean=1.0), StraightSteering())
+    standing = ScriptedPeople([ScriptedPerson("constant", (2.2, 0.0), (0.0, 0.0))])
+    return simulate_walkers(PATH, walker, user, AttitudeLaw(PATH), np.array([[0.0, 0.0, 0.0]]),
+                            SimSettings(duration=duration), crowd=standing, replanner=rp)
+
+
+def test_a_walker_that_can_stop_its_user_waits_when_no_detour_is_safe():
+    """A person standing on the path 2.2 m ahead: at the first check (0.5 s) they are
+    already within the clearance, no detour can start, and the diff-drive walker's motors
+    hold it (wheels at 0) while the person stays; without re-planning it walks into them."""
+    off = _diff_drive_run(None)
+    on = _diff_drive_run(replanner())
+    assert off.metrics["pedestrian_collisions"] == 1
+    assert on.metrics["pedestrian_collisions"] == 0
+    assert on.metrics["waits"] >= 10 and on.metrics["replans"] == 0
+    assert on.metrics["wait_time_s"] == pytest.approx(6.0 - 0.5, abs=0.02)
+    assert np.abs(on.log["v"][-50:, 0]).max() < 1e-3  # stopped
+    assert UnicycleWalker().hold_command(1) is None  # a walker without drive motors cannot hold its user
+    assert run(CROSSING, replanner(), duration=2.0).metrics["wait_time_s"] is None

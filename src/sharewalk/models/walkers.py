@@ -141,6 +141,11 @@ class Walker:
         ``actuated`` feedback (walkers with a steering column add ``phi``, ``phi_rate``)."""
         return Observation(t, state.x, state.y, state.theta, v, omega, actuated=actuated)
 
+    def hold_command(self, batch: int) -> Command | None:
+        """The command that stops the walker whatever its user does; ``None``: this walker
+        cannot (the robot of the base walker only imposes ``omega``, at the user's ``v``)."""
+        return None
+
     def step(self, state: WalkerState, intent: UserIntent, command: Command,
              dt: float) -> tuple[WalkerState, Motion]:
         v = intent.v
@@ -228,6 +233,12 @@ class DiffDriveWalker(Walker):
         z = np.zeros_like(st.x)
         return DiffDriveState(st.x, st.y, st.theta, st.phi, z, z.copy(),
                               RandomStream(plant_seeds(seed, len(z), walker_offset)))
+
+    def hold_command(self, batch: int) -> Command:
+        """The motors on, both wheels' references 0: the walker stops (within a few motor
+        time constants) whatever its user pushes."""
+        z = np.zeros(batch)
+        return Command(authority=np.ones(batch), omega=z, actuators={MOTOR_RIGHT: z, MOTOR_LEFT: z.copy()})
 
     def step(self, state: DiffDriveState, intent: UserIntent, command: Command,
              dt: float) -> tuple[DiffDriveState, Motion]:

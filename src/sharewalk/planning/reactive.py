@@ -28,10 +28,13 @@ its own schedule:
    checked against every predicted person; one that meets somebody is planned again with
    them added (three attempts), and one that still conflicts is taken only if its first
    conflict comes later than the old path's. Where no detour is safe (a person within
-   the clearance now, or no way around), the walker **waits**: the path is kept and the
-   event counted (``waits``); none of the plants of chapters 5-7 can slow its user down
-   (the user pushes the walker), so the wait is left to the user, who is told by the
-   tablet (the metric).
+   the clearance now, or no way around), the walker **waits**: the path is kept, the
+   event counted (``waits``), and until a check finds the way clear (or a detour) the loop
+   holds a walker that can stop its user with its own means
+   (:meth:`~sharewalk.contract.WalkerPlant.hold_command`: the diff-drive walker's motors,
+   wheels at 0; ``wait_time_s``). The braked walker blocks one wheel at a time ((5.1):
+   braking turns it, it cannot stop it), the steering and haptic means only steer: those
+   walkers go on, and the wait is left to their user.
 4. **Handing over**: :meth:`retarget` builds the strategy for the new path
    (``controller_for``, the scenario's own constructor) and moves its dynamic frame's
    abscissa to the new path (:func:`~sharewalk.planning.replan.remap_abscissa`): since
@@ -121,6 +124,7 @@ class ReplanState:
     checks: int = 0
     replans: int = 0
     waits: int = 0
+    waiting: bool = False  # the last check found no safe detour: the walker should wait
     added_length: float = 0.0
     events: list[dict[str, Any]] = field(default_factory=list)
 
@@ -188,6 +192,7 @@ class ReactiveReplanner:
         state.checks += 1
         predicted, taus = self.predict(state.history, pose, v)
         conflict = self.conflicts(predicted, taus, path, s, v)
+        state.waiting = False
         if conflict is None:
             return state, None
         persons, k_lo, k_hi = conflict
@@ -196,6 +201,7 @@ class ReactiveReplanner:
         event["polygon"] = np.asarray(polygon.exterior.coords) if polygon is not None else np.zeros((0, 2))
         if plan is None:
             state.waits += 1
+            state.waiting = True
             state.events.append({**event, "kind": "wait", "reason": reason})
             return state, None
         state.replans += 1
@@ -299,6 +305,11 @@ class ReactiveReplanner:
             raise TypeError(f"the state of {type(controller).__name__} carries no frame abscissa s: it cannot be "
                             "handed a new path")
         return self.controller_for(new_path), state._replace(s=remap_abscissa(old_path, new_path, state.s))
+
+    def waiting(self, state: ReplanState) -> bool:
+        """Whether the walker should wait: the last check found a conflict and no safe
+        detour (until a check finds none, or a detour)."""
+        return state.waiting
 
     def metrics(self, state: ReplanState) -> dict[str, Any]:
         return {"replans": state.replans, "added_length_m": state.added_length, "waits": state.waits,

@@ -214,8 +214,12 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         :class:`~sharewalk.planning.reactive.ReactiveReplanner`; needs ``crowd`` and one
         walker: each walker's path becomes its own). Called at every step before the
         static frame; a new path is handed to the strategy (``replanner.retarget``) and
-        followed from then on; ``result.path`` is the last one. Its metrics (``replans``,
-        ``added_length_m``, ``waits``) join the run's, its ``info()`` the result's info.
+        followed from then on; ``result.path`` is the last one. While it asks the walker to
+        wait (``replanner.waiting``), a walker that can stop its user
+        (``walker.hold_command``: the diff-drive motors) is held, its strategy's command
+        replaced. Its metrics (``replans``, ``added_length_m``, ``waits``) join the run's,
+        with ``wait_time_s`` (held; ``None`` for a walker that cannot hold), its ``info()``
+        the result's info.
     keep_log : bool
         Keep the log in memory as ``result.log`` (default), one row every
         :meth:`SimSettings.log_interval` steps. With ``False`` no log is kept
@@ -305,6 +309,8 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
     pair_min = np.full((batch, crowd.size), np.inf) if crowd is not None else None
     people_log: list[FloatArray] = []
     rp_state = replanner.init(crowd.size) if replanner is not None else None
+    hold = walker.hold_command(batch) if replanner is not None else None  # how the walker waits, if it can
+    held_steps = 0
 
     proj = path.project(state.x, state.y)
     stop_at_end = settings.stop_at_path_end
@@ -391,6 +397,9 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
                                                               **{n: d.state for n, d in devices.items()}})
             for name, counter in counters.items():
                 counter.update(applied.actuators[name], active)
+        if hold is not None and active[0] and replanner.waiting(rp_state):  # no safe detour: the walker waits
+            applied = hold
+            held_steps += 1
         if injector is not None:
             applied = injector.actuate(t, command, applied, active, dt)
         if n_active == batch:  # (the common case: one scalar add, not a masked one)
@@ -489,8 +498,9 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
             m.update(pedestrian_pair_metrics(pair_min[i:i + 1], walker.geometry.footprint_radius
                                              + settings.person_radius))
     if replanner is not None:
-        metrics.update(replanner.metrics(rp_state))
-        per_walker[0].update(replanner.metrics(rp_state))
+        waited = {**replanner.metrics(rp_state), "wait_time_s": held_steps * dt if hold is not None else None}
+        metrics.update(waited)
+        per_walker[0].update(waited)
     if injector is not None:
         metrics.update(injector.metrics())
         for i, m in enumerate(per_walker):
