@@ -90,8 +90,8 @@ THESIS_REPLANNING = ("The planner [20] modifies on-line the path generated via [
                      "pedestrians, since it is based on an accurate model to predict the human motion [32] (§3.3).")
 
 COLUMNS = ["recording", "strategy", "mode", "windows", "collision_rate", "min_distance_median_m", "min_distance_min_m",
-           "replans_mean", "waits_mean", "added_length_mean_m", "added_comfort_cost_mean", "time_to_goal_median_s",
-           "goal_reached", "mean_abs_l_y_m"]
+           "replans_mean", "waits_mean", "wait_time_mean_s", "added_length_mean_m", "added_comfort_cost_mean",
+           "time_to_goal_median_s", "goal_reached", "mean_abs_l_y_m"]
 #: Units the column names cannot carry (:func:`~.base.column_unit`).
 UNITS = {"added_comfort_cost_mean": "1/m"}
 
@@ -176,6 +176,7 @@ def run_record(r: Result, original: Path, jerk_weight: float) -> dict[str, Any]:
             "encounters": int(m["pedestrian_encounters"]),
             "min_distance_m": _finite(m["min_pedestrian_distance_m"]),
             "replans": int(m.get("replans", 0)), "waits": int(m.get("waits", 0)),
+            "wait_time_s": _finite(m.get("wait_time_s")),
             "added_length_m": float(m.get("added_length_m", 0.0)),
             "added_comfort_cost": path_comfort_cost(r.path, jerk_weight) - path_comfort_cost(original, jerk_weight),
             "completed": completed, "time_to_goal_s": float(m["duration_s"]) if completed else None,
@@ -200,6 +201,7 @@ def table_row(recording: str, strategy: str, mode: str, records: list[dict[str, 
             "min_distance_min_m": _pct([w["min_distance_m"] for w in records], 0),
             "replans_mean": float(np.mean([w["replans"] for w in records])),
             "waits_mean": float(np.mean([w["waits"] for w in records])),
+            "wait_time_mean_s": _mean([w["wait_time_s"] for w in records]),
             "added_length_mean_m": float(np.mean([w["added_length_m"] for w in records])),
             "added_comfort_cost_mean": float(np.mean([w["added_comfort_cost"] for w in records])),
             "time_to_goal_median_s": _pct([w["time_to_goal_s"] for w in records], 50),
@@ -360,8 +362,9 @@ def reactive_replanning(runs: int, seed: int, replay: ReplayOptions | None = Non
         "reason": "; ".join(f"{k}: {'yes' if v else 'NO'}" for k, v in reproduced.items()),
         "figure_windows": {n: {"window": d["window"], "start_s": d["start_s"]} for n, d in drawn.items()},
         "notes": ["the people ignore the walker; the scenes' static obstacles are not modelled",
-                  "the simulated user keeps walking the original path's cues: the users of chapters 5-7 cannot be "
-                  "asked to wait, so a 'wait' is counted, not enacted (see sharewalk.planning.reactive)",
+                  "the simulated user keeps the original path; a wait (no safe detour) holds the diff-drive walker of "
+                  "simulated_passivity with its motors (wait_time_mean_s); the braked and front-steering walkers "
+                  "cannot stop their users, so for them a wait is counted, not enacted (sharewalk.planning.reactive)",
                   "mean_abs_l_y_m is measured from the path in force (re-planned after a re-plan)",
                   "added_comfort_cost_mean is J(final path) - J(original) [1/m], the planner's comfort cost"]}
 
