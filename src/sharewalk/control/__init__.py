@@ -2,6 +2,17 @@
 
 from .approach import DEFAULT_APPROACH_GAIN, TanhApproach, check_approach_angle
 from .base import Command, Controller, Observation
+from .guidance import (
+    BrakingGuidance,
+    BrakingHapticGuidance,
+    BrakingHapticParams,
+    BrakingParams,
+    ChatteringBraking,
+    ChatteringParams,
+    GuidanceState,
+    HapticGuidance,
+    HapticParams,
+)
 from .laws import (
     AttitudeLaw,
     AttitudeLawParams,
@@ -14,10 +25,14 @@ from .laws import (
 )
 from .passivity import PassivityParams, PassivityState, SimulatedPassivity
 from .probabilistic import ProbabilisticParams, ProbabilisticSharing, reliability
+from .stiffness import RigidSteering, SteeringState, StiffnessParams, VariableStiffness
 from .strategies import UserOnly, UserOnlyParams
 
 __all__ = [
     "DEFAULT_APPROACH_GAIN", "AttitudeLaw", "AttitudeLawParams", "Command", "Controller",
+    "BrakingGuidance", "BrakingHapticGuidance", "BrakingHapticParams", "BrakingParams", "ChatteringBraking",
+    "ChatteringParams", "GuidanceState", "HapticGuidance", "HapticParams",
+    "RigidSteering", "SteeringState", "StiffnessParams", "VariableStiffness",
     "FrameState", "Observation", "PassivityParams", "PassivityState", "ProbabilisticParams",
     "ProbabilisticSharing", "SimulatedPassivity",
     "SoetantoLaw", "SoetantoParams", "TanhApproach", "UserOnly", "UserOnlyParams",

@@ -119,9 +119,9 @@ class Result:
         coloured by who holds the authority), ``"errors"`` (``e_theta`` and ``l_y``
         against time, with the thresholds), ``"wheels"`` (rear wheel speeds, diff-drive
         walkers), ``"steering"`` and ``"currents"`` (front-steering walkers, of walker
-        ``walker=0``), ``"group"`` and ``"group_modes"`` (group runs of chapter 9: the walkers
-coloured by mode with the centroid and the forces, the modes and speeds against time).
-``kwargs`` go to the function of :mod:`sharewalk.viz` that draws it
+        ``walker=0``), ``"group"`` and ``"group_modes"`` (group runs of chapter 9: the
+        walkers coloured by mode with the centroid and the forces, the modes and speeds
+        against time). ``kwargs`` go to the function of :mod:`sharewalk.viz` that draws it
         (:data:`PLOT_KINDS`), e.g. ``walkers=5`` or ``walker=2``.
 
         Needs matplotlib, imported here and not before: the simulation core never loads
