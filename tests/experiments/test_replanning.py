@@ -102,3 +102,19 @@ def test_replanning_no_more_contacts_than_off_braking_haptic(paired):
     for mode in MODES[1:]:
         assert pool[mode]["windows"] == pool["off"]["windows"] == 6
         assert pool[mode]["contact_windows"] <= off, (mode, pool[mode], pool["off"])
+
+
+@needs_data
+@pytest.mark.slow
+def test_reactive_people_avoid_the_walker():
+    """Option crowd.reactive: the people of the window react (they walk to their own last
+    recorded positions and avoid the walker), reported in the summary; with re-planning
+    off, a walker among reacting people has no more contacts than among replayed ones."""
+    from sharewalk.experiments.replanning import CrowdOptions
+
+    kw = dict(runs=1, seed=0, replay=SHORT, recordings=("eth",), strategies=("braking_haptic",))
+    replayed = reactive_replanning(**kw)
+    reacting = reactive_replanning(**kw, crowd=CrowdOptions(reactive=True))
+    assert reacting.summary["crowd"] == {"reactive": True} and replayed.summary["crowd"] == {"reactive": False}
+    off = {r["mode"]: r for r in reacting.rows}["off"]
+    assert off["collision_rate"] <= {r["mode"]: r for r in replayed.rows}["off"]["collision_rate"]

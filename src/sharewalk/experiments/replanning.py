@@ -19,7 +19,9 @@ Choices the thesis leaves open, kept here:
 * **Windows**: ``runs`` per recording, the midpoints of ``runs`` equal slices of the
   recording's span minus the run's duration (``replay.duration``, 30 s): window ``k``
   starts at ``t_start + (k + 1/2) (t_end - duration - t_start) / runs``. Each window is a
-  batch-1 run (re-planning gives the walker its own path). The people ignore the walker.
+  batch-1 run (re-planning gives the walker its own path). The people ignore the walker
+  (replayed), or with option ``crowd.reactive`` those present at the window's start walk
+  to their own last recorded positions and avoid the walker and each other.
 * **Pairing**: every strategy and mode replays the same windows with the same noise
   (``seed``, child stream ``walker_offset`` = the window's index over all recordings),
   so strategies and modes are compared on the same people and the same users.
@@ -67,11 +69,13 @@ from typing import Any
 
 import numpy as np
 
+from .._params import param, validate
 from ..geometry.path import Path
 from ..people import ReplayedPeople, load_recording
 from ..planning.fitting import comfort_cost
 from ..planning.params import PlannerParams
 from ..planning.reactive import ReactiveReplanner, ReplanningParams
+from ..sim.crowds import reactive_people
 from ..sim.loop import SimSettings, simulate_walkers
 from ..sim.result import Result
 from ..users.user import SimulatedUser
@@ -88,6 +92,20 @@ THESIS_REPLANNING = ("The planner [20] modifies on-line the path generated via [
                      "that are not present in the map (e.g., other humans), by generating local modifications still "
                      "considering user's comfort. This reactive planner is very reliable to avoid collisions with "
                      "pedestrians, since it is based on an accurate model to predict the human motion [32] (§3.3).")
+
+@dataclass(frozen=True, kw_only=True)
+class CrowdOptions:
+    """Option ``crowd``: who the walker meets."""
+
+    reactive: bool = param(False, unit="", source="chosen (§9.4's social force for the people)",
+                           doc="false: the recording replayed as it was (its people ignore the walker); true: the "
+                               "people present at the window's start walk to their own last recorded positions at "
+                               "their median speed and avoid the walker and each other (sharewalk.people."
+                               "ReactivePeople)")
+
+    def __post_init__(self) -> None:
+        validate(self)
+
 
 COLUMNS = ["recording", "strategy", "mode", "windows", "collision_rate", "min_distance_median_m", "min_distance_min_m",
            "replans_mean", "waits_mean", "wait_time_mean_s", "added_length_mean_m", "added_comfort_cost_mean",
@@ -262,9 +280,10 @@ def claims_of(pool: dict[str, dict[str, Any]]) -> dict[str, dict[str, Any]]:
 @register("reactive-replanning", "One walker per strategy of chapters 5-7 crossing real pedestrians (ETH, UCY "
           "zara01 and univ) over many time windows, re-planning off, with the constant-velocity and with the "
           "social-force predictor (§3.3)", "§3.3 (reactive planner [20], [32])", default_runs=DEFAULT_WINDOWS,
-          options={"replay": ReplayOptions, "replanning": ReplanningParams}, columns=COLUMNS)
+          options={"replay": ReplayOptions, "replanning": ReplanningParams, "crowd": CrowdOptions}, columns=COLUMNS)
 def reactive_replanning(runs: int, seed: int, replay: ReplayOptions | None = None,
-                        replanning: ReplanningParams | None = None, recordings: Sequence[str] = tuple(RECORDINGS),
+                        replanning: ReplanningParams | None = None, crowd: CrowdOptions | None = None,
+                        recordings: Sequence[str] = tuple(RECORDINGS),
                         strategies: Sequence[str] = STRATEGIES, progress: Progress = NO_PROGRESS) -> ExperimentResult:
     """Each strategy of ``strategies`` crossing each recording of ``recordings`` over
     ``runs`` windows, in each mode of :data:`MODES` (module docstring).
@@ -286,6 +305,12 @@ def reactive_replanning(runs: int, seed: int, replay: ReplayOptions | None = Non
     progress : Progress
     """
     opts = replay or ReplayOptions()
+    reactive = (crowd or CrowdOptions()).reactive
+
+    def people_at(rec: Any, t0: float) -> Any:
+        """The people of a window: replayed, or reacting (option ``crowd``)."""
+        return reactive_people(rec, t0, None, None) if reactive else ReplayedPeople(rec, [t0])
+
     rp_base = replanning or ReplanningParams()
     unknown = [s for s in strategies if s not in STRATEGIES] + [r for r in recordings if r not in RECORDINGS]
     if unknown:
@@ -328,7 +353,7 @@ def reactive_replanning(runs: int, seed: int, replay: ReplayOptions | None = Non
                     t_run = time.perf_counter()
                     r = simulate_walkers(original, setup.walker, setup.user_for(original),
                                          setup.controller_for(original), pose, settings, seed=seed,
-                                         walker_offset=offset + k, crowd=ReplayedPeople(rec, [float(t0)]),
+                                         walker_offset=offset + k, crowd=people_at(rec, float(t0)),
                                          replanner=replanner, keep_log=keep,
                                          info={"strategy": strategy, "mode": mode, "recording": name, "window": k},
                                          progress=progress.simulation(1))
@@ -361,7 +386,10 @@ def reactive_replanning(runs: int, seed: int, replay: ReplayOptions | None = Non
         "reproduced": all(reproduced[k] for k in main),
         "reason": "; ".join(f"{k}: {'yes' if v else 'NO'}" for k, v in reproduced.items()),
         "figure_windows": {n: {"window": d["window"], "start_s": d["start_s"]} for n, d in drawn.items()},
-        "notes": ["the people ignore the walker; the scenes' static obstacles are not modelled",
+        "crowd": {"reactive": reactive},
+        "notes": [("the people avoid the walker and each other (option crowd.reactive)" if reactive else
+                   "the people ignore the walker (replayed; option crowd.reactive = true: they react)")
+                  + "; the scenes' static obstacles are not modelled",
                   "the simulated user keeps the original path; a wait (no safe detour) holds the diff-drive walker of "
                   "simulated_passivity with its motors (wait_time_mean_s); the braked and front-steering walkers "
                   "cannot stop their users, so for them a wait is counted, not enacted (sharewalk.planning.reactive)",

@@ -159,7 +159,7 @@ def _median_speeds(rec: Recording) -> np.ndarray:
     return out
 
 
-def _reactive_people(rec: Recording, t0: float, max_people: int | None, forces: ForceParams | None
+def reactive_people(rec: Recording, t0: float, max_people: int | None, forces: ForceParams | None
                      ) -> ReactivePeople:
     """The recording's people present at ``t0``, each from there to its own last recorded
     position at its recorded median speed, reacting to the walkers."""
@@ -257,7 +257,7 @@ def parse_pedestrians(sec: dict[str, Any], source: str | None, duration: float |
         return None
     rec = rec.transformed(theta, (x_m, y_m)) if (theta or x_m or y_m) else rec
     if reactive:
-        people = _reactive_people(rec, start, most, forces)
+        people = reactive_people(rec, start, most, forces)
         return lambda batch: people
     window = float(step) if step is not None else (duration or 0.0)
 
