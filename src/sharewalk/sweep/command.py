@@ -84,7 +84,7 @@ def run_command(args: argparse.Namespace, out_console: Any, err_console: Any) ->
     from .spec import load_sweep
 
     def refuse(message: str) -> int:
-        err_console.print(f"error: {message}", markup=False)
+        err_console.print(f"error: {message}", markup=False, soft_wrap=True)  # (a long path is not broken)
         return EXIT_INPUT
 
     if args.workers is not None and args.workers < 1:
