@@ -39,6 +39,7 @@ from ..kernels import kernel
 from ..metrics.core import compute_metrics
 from ..models.acceleration import AccelerationWalker, AccelState
 from ..people import ENCOUNTER_M, PERSON_RADIUS_M  # noqa: F401  (ENCOUNTER_M re-exported)
+from ..sim.loop import pedestrian_pair_metrics
 from ..sim.result import Result
 from . import consensus
 from .controller import MODE_BRAKING, MODE_ROBOT, MODE_ROBOT_MINIMUM, MODE_USER, StepSignals
@@ -413,14 +414,9 @@ def pedestrian_metrics(pairs: FloatArray, contact_m: float) -> dict[str, Any]:
     was behind the person; ``None`` without any), ``pedestrian_encounters``."""
     d = pairs[0]
     seen = np.isfinite(d)
-    met = seen & (d < ENCOUNTER_M)
-    sided = met & np.isfinite(pairs[1])
-    return {
-        "min_pedestrian_distance_m": float(d[seen].min()) if seen.any() else None,
-        "pedestrian_collisions": int((seen & (d < contact_m)).sum()),
-        "pedestrian_encounters": int(met.sum()),
-        "passed_behind_fraction": float(np.mean(pairs[1][sided] > 0.5)) if sided.any() else None,
-    }
+    sided = seen & (d < ENCOUNTER_M) & np.isfinite(pairs[1])
+    return {**pedestrian_pair_metrics(np.where(seen, d, np.inf), contact_m),  # the single-walker loop's three
+            "passed_behind_fraction": float(np.mean(pairs[1][sided] > 0.5)) if sided.any() else None}
 
 
 def group_metrics(stats: dict[str, FloatArray], arrival: FloatArray, group_size: int, obstacles: bool = True
