@@ -39,9 +39,10 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path as FsPath
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from matplotlib.figure import Figure
+if TYPE_CHECKING:  # figures are drawn on demand: listing or running an experiment loads no matplotlib
+    from matplotlib.figure import Figure
 
 from ..errors import InputError
 
