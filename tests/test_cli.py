@@ -50,7 +50,8 @@ def test_run_json_prints_one_object_with_core_metrics(tmp_path, capsys, strategy
     captured = capsys.readouterr()
     metrics = json.loads(captured.out)
     assert set(CORE_METRIC_KEYS) <= set(metrics)
-    assert sorted(p.name for p in out.iterdir()) == ["errors.png", "log.npz", "metrics.json", "trajectory.png"]
+    assert sorted(p.name for p in out.iterdir()) == ["errors.png", "log.npz", "metrics.json", "run.json",
+                                                 "trajectory.png"]
     assert json.loads((out / "metrics.json").read_text()) == metrics
     log = np.load(out / "log.npz")
     assert log["x"].ndim == 2 and "e_theta" in log.files

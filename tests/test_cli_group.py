@@ -61,7 +61,7 @@ def test_no_log_writes_the_metrics_only_and_the_table_is_flat(scenario, capsys):
     out = capsys.readouterr().out
     assert "mode_fractions.user" in out and "skipped" in out
     files = sorted(p.name for p in __import__("pathlib").Path("out/crowd").iterdir())
-    assert files == ["metrics.json"]
+    assert files == ["metrics.json", "run.json"]
     assert json.loads(__import__("pathlib").Path("out/crowd/metrics.json").read_text())["groups"] == 2
 
 
@@ -77,7 +77,7 @@ def test_a_group_log_as_parquet(scenario, capsys):
     assert main(["run", f, "--json", "--log-format", "parquet"]) == 0
     json.loads(capsys.readouterr().out)
     folder = __import__("pathlib").Path("out/crowd")
-    assert sorted(p.name for p in folder.iterdir()) == ["log.parquet", "metrics.json"]
+    assert sorted(p.name for p in folder.iterdir()) == ["log.parquet", "metrics.json", "run.json"]
     log = load_log(folder / "log.parquet")
     rows = len(log["t"])
     assert log["x"].shape == (rows, 2) and "ctrl.force_x" in log and np.all(np.diff(log["t"][:, 0]) > 0)

@@ -452,10 +452,11 @@ def _flat(metrics: dict[str, Any], prefix: str = "") -> dict[str, Any]:
 
 
 def _finish(runs: dict[str, Result], out: FsPath, as_json: bool, figures: bool = True,
-            log_format: str = "npz") -> None:
+            log_format: str = "npz", scenario: Any = None) -> None:
     from .io.outputs import json_ready, write_outputs
 
-    files = _writing(out, lambda: write_outputs(out, runs, figures=figures, log_format=log_format))
+    files = _writing(out, lambda: write_outputs(out, runs, figures=figures, log_format=log_format,
+                                                scenario=scenario))
     if as_json:
         metrics = next(iter(runs.values())).metrics if len(runs) == 1 else {
             n: r.metrics for n, r in runs.items()}
@@ -488,7 +489,8 @@ def cmd_run(args: argparse.Namespace) -> int:
         return _run_group(data, args, out)
     scenario = parse_scenario(data, source=str(FsPath(args.scenario)))
     result = _run_scenario(scenario, seed=args.seed, batch=args.batch, show_progress=True, keep_log=not args.no_log)
-    _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args), log_format=args.log_format)
+    _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args), log_format=args.log_format,
+            scenario=scenario)
     return EXIT_OK
 
 
@@ -508,7 +510,8 @@ def _run_group(data: dict[str, Any], args: argparse.Namespace, out: FsPath) -> i
         close()
     if args.no_log:
         result = dataclasses.replace(result, log={})
-    _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args), log_format=args.log_format)
+    _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args), log_format=args.log_format,
+            scenario=scenario)
     return EXIT_OK
 
 

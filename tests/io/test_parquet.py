@@ -39,7 +39,7 @@ def both(tmp_path_factory):
 @pytest.mark.slow
 def test_parquet_log_read_by_duckdb(both, capsys):
     path = both / "parquet" / "log.parquet"
-    assert sorted(p.name for p in (both / "parquet").iterdir()) == ["log.parquet", "metrics.json"]
+    assert sorted(p.name for p in (both / "parquet").iterdir()) == ["log.parquet", "metrics.json", "run.json"]
     npz = np.load(both / "npz" / "log.npz")
     rows, walkers = npz["t"].shape
     assert walkers == 3

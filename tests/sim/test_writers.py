@@ -257,9 +257,9 @@ def test_plot_draws_the_front_steering_figures():
 def test_write_outputs_says_what_a_run_without_a_log_skips(tmp_path):
     sc = parse_scenario(BASE)
     files = write_outputs(tmp_path, {"braking_haptic": run(sc, keep_log=False)})
-    assert dict(files) == {"metrics": tmp_path / "metrics.json"}
+    assert dict(files) == {"metrics": tmp_path / "metrics.json", "run": tmp_path / "run.json"}
     assert sorted(files.skipped) == ["errors", "log", "trajectory"] and "keep_log=False" in files.skipped["log"]
-    assert [p.name for p in tmp_path.iterdir()] == ["metrics.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["metrics.json", "run.json"]
 
 
 @pytest.mark.slow
@@ -272,7 +272,7 @@ def test_cli_run_no_log_writes_the_metrics_only(tmp_path, capsys, as_json):
     out = tmp_path / "light"
     assert main(["run", str(f), "--out", str(out), "--no-log", *(["--json"] if as_json else [])]) == 0
     captured = capsys.readouterr()
-    assert [p.name for p in out.iterdir()] == ["metrics.json"]
+    assert sorted(p.name for p in out.iterdir()) == ["metrics.json", "run.json"]
     light = json.loads((out / "metrics.json").read_text())
     close(full, light)
     if as_json:

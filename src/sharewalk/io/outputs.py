@@ -72,7 +72,7 @@ LOG_FORMATS = ("npz", "parquet")
 
 
 def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result], *, figures: bool = True,
-                  log_format: str = "npz") -> OutputFiles:
+                  log_format: str = "npz", scenario: Any = None) -> OutputFiles:
     """Write the output files for one run (``runs`` of length 1) or several runs shown
     side by side (metrics keyed by run name): ``metrics.json``, ``log.npz`` and the
     figures. When a run kept no log, only ``metrics.json``: the log and the figures, which
@@ -81,7 +81,11 @@ def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result], *, figures:
     (:data:`NO_FIGURES`) and matplotlib is not imported.
 
     ``log_format="parquet"`` writes ``log.parquet`` instead of ``log.npz`` (one run only;
-    pyarrow, else an ``ImportError`` naming the extra ``data``)."""
+    pyarrow, else an ``ImportError`` naming the extra ``data``).
+
+    One run also gets ``run.json`` (:mod:`sharewalk.io.run_description`: its planned
+    path, the map of ``scenario`` when given, what produced it), which ``sharewalk
+    export RUN_DIR`` needs to write the run as a ROS 2 bag."""
     if log_format not in LOG_FORMATS:
         raise ValueError(f"log_format: expected one of {list(LOG_FORMATS)}, got {log_format!r}")
     if log_format == "parquet" and len(runs) != 1:
@@ -99,6 +103,10 @@ def write_outputs(out_dir: str | FsPath, runs: Mapping[str, Result], *, figures:
         ("steering", "currents") if steering else ()) + (("group", "group_modes") if group else ())
     files = OutputFiles({"metrics": out / "metrics.json"})
     files["metrics"].write_text(json.dumps(json_ready(metrics), indent=2) + "\n", encoding="utf-8")
+    if single:
+        from .run_description import describe_result, write_description
+
+        files["run"] = write_description(out, json_ready(describe_result(results[0], scenario)))
     if not all(r.has_log for r in results):
         files.skipped.update(dict.fromkeys(("log", *names_of_figures), NO_LOG))
         return files
