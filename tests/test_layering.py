@@ -4,6 +4,8 @@ import subprocess
 import sys
 from pathlib import Path
 
+import pytest
+
 ERRORS = Path(__file__).resolve().parents[1] / "src" / "sharewalk" / "errors.py"
 
 
@@ -46,6 +48,7 @@ LAYERS = {
     "sim": 7,
     "group": 8,
     "viz": 9, "io": 9, "experiments": 9, "testing": 9, "envs": 9, "sweep": 9,
+    "runtime": 9, "ros": 9, "live": 9, "tablet": 9,
     "cli": 10,
     "__init__": 11,
 }
@@ -129,3 +132,12 @@ def test_cli_help_imports_neither_rich_nor_the_simulator():
             "print([m for m in heavy if m in sys.modules])\n")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
     assert p.returncode == 0 and p.stdout.strip() == "[]", (p.stdout, p.stderr)
+
+
+@pytest.mark.slow
+def test_experiments_import_without_matplotlib():
+    """Listing or running an experiment loads no matplotlib: figures are drawn on demand."""
+    code = ("import sys\nimport sharewalk.experiments as e\nassert e.EXPERIMENTS\n"
+            "assert not [m for m in sys.modules if m.startswith('matplotlib')], 'matplotlib loaded'\n")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert p.returncode == 0, p.stderr

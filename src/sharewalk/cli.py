@@ -151,7 +151,25 @@ def _parser() -> argparse.ArgumentParser:
     env = sub.add_parser("env", help="run a policy in the Gymnasium environment of a scenario "
                                      "(sharewalk/SharedControl-v0; the extra rl)")
     _env_arguments(env)
+    for name, (module, help_text) in PACKAGE_COMMANDS.items():
+        _package_command(module).add_arguments(sub.add_parser(name, help=help_text))
     return p
+
+
+#: Sub-commands whose options and work live in their own package: each module has
+#: ``add_arguments(parser)`` (importing nothing heavy, so that ``--help`` stays fast) and
+#: ``run_command(args, out_console, err_console) -> exit status``.
+PACKAGE_COMMANDS: dict[str, tuple[str, str]] = {
+    "drive": ("runtime.command", "run a scenario's strategy at its control period against a WalkerIO (the "
+                                 "simulated walker in wall-clock time, or hardware), with a watchdog; prints "
+                                 "the period jitter"),
+}
+
+
+def _package_command(module: str) -> Any:
+    import importlib
+
+    return importlib.import_module(f"{__package__}.{module}")
 
 
 def _env_arguments(p: argparse.ArgumentParser) -> None:
@@ -594,6 +612,9 @@ def main(argv: Sequence[str] | None = None) -> int:
             raise CommandLineError(str(exc)) from None
         commands = {"run": cmd_run, "demo": cmd_demo, "params": cmd_params, "experiment": cmd_experiment,
                     "plan": cmd_plan, "maps": cmd_maps, "sweep": cmd_sweep, "env": cmd_env}
+        if args.command in PACKAGE_COMMANDS:
+            return _package_command(PACKAGE_COMMANDS[args.command][0]).run_command(
+                args, out_console.console, err_console.console)
         return commands[args.command](args)
     except InputError as exc:  # a scenario (ScenarioError) or a map file (MapError)
         from .sim.scenario import ScenarioError
