@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import os
 import sys
 import time
@@ -113,6 +114,15 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--log-format", dest="log_format", choices=("npz", "parquet"), default="npz",
                      help="the per-step log as log.npz, (T, B) arrays (default), or log.parquet, one row per "
                           "logged step and walker (needs pyarrow: pip install \"sharewalk[data]\")")
+    run.add_argument("--export", choices=EXPORT_FORMATS, default=None,
+                     help="also write the run as a ROS 2 bag of standard messages in the output folder: one MCAP "
+                          "file, or a rosbag2 folder (needs the extra ros: pip install \"sharewalk[ros]\")")
+    run.add_argument("--live", action="store_true",
+                     help="serve the run over the Foxglove WebSocket protocol on 127.0.0.1 (open "
+                          "ws://127.0.0.1:PORT in Foxglove), paced by --speed (needs the extra ros)")
+    run.add_argument("--port", type=int, default=8765, help="the --live server's port (default: %(default)s)")
+    run.add_argument("--speed", type=float, default=1.0,
+                     help="--live: simulated seconds per wall-clock second (default: %(default)s, real time)")
     exp = sub.add_parser("experiment", help="run a named experiment reproducing a table or figure of the "
                                             "thesis (--list to list them)")
     exp.add_argument("name", nargs="?", help="experiment name")
@@ -125,6 +135,8 @@ def _parser() -> argparse.ArgumentParser:
                      help="change an option of the experiment, with the keys of a scenario file "
                           "(e.g. user.haptic.turn_rate_dps=30; VALUE is a TOML value); repeatable; "
                           "--list shows each experiment's options")
+    exp.add_argument("--export", choices=EXPORT_FORMATS, default=None,
+                     help="also write the experiment's recorded runs as ROS 2 bags (the extra ros)")
 
     plan = sub.add_parser("plan", help="plan a safe, comfortable clothoid path on a map (thesis §3.3)")
     plan.add_argument("map", help="a map TOML file or the name of a bundled map (see `sharewalk maps`)")
@@ -163,7 +175,14 @@ PACKAGE_COMMANDS: dict[str, tuple[str, str]] = {
     "drive": ("runtime.command", "run a scenario's strategy at its control period against a WalkerIO (the "
                                  "simulated walker in wall-clock time, or hardware), with a watchdog; prints "
                                  "the period jitter"),
+    "export": ("ros.export_command", "write a run folder as a ROS 2 bag of standard messages (MCAP or rosbag2; "
+                                     "the extra ros)"),
+    "replay": ("ros.replay_command", "run a strategy offline over a recorded walk (a rosbag2 or MCAP with "
+                                     "odometry): what it would have commanded, and the metrics"),
 }
+
+#: The bag formats of ``--export`` and ``sharewalk export --format``.
+EXPORT_FORMATS = ("mcap", "rosbag2")
 
 
 def _package_command(module: str) -> Any:
@@ -223,6 +242,10 @@ def cmd_experiment(args: argparse.Namespace) -> int:
         close()
     out = FsPath(args.out) if args.out else FsPath("out") / "experiments" / args.name
     files = _writing(out, lambda: write_experiment(result, out))
+    if args.export:
+        from .ros.export import export_experiment
+
+        files = [*files, *export_experiment(result, out, args.export)]
     if args.json:
         sys.stdout.write(json.dumps(json_ready({"experiment": result.name, "rows": result.rows, "units": result.units,
                                                 **result.summary})) + "\n")
@@ -501,6 +524,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     from .group.scenario import is_group_scenario
     from .sim.scenario import parse_scenario, read_scenario_file
 
+    _check_after_run(args)
     data = read_scenario_file(args.scenario)
     out = FsPath(args.out) if args.out else FsPath("out") / FsPath(args.scenario).stem
     if is_group_scenario(data):  # several walkers guided together (chapter 9)
@@ -509,6 +533,31 @@ def cmd_run(args: argparse.Namespace) -> int:
     result = _run_scenario(scenario, seed=args.seed, batch=args.batch, show_progress=True, keep_log=not args.no_log)
     _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args), log_format=args.log_format,
             scenario=scenario)
+    return _after_run(args, out, scenario, result)
+
+
+def _check_after_run(args: argparse.Namespace) -> None:
+    """``--export`` and ``--live`` are refused before the run when they cannot work."""
+    if (args.export or args.live) and args.no_log:
+        raise CommandLineError(f"{'--export' if args.export else '--live'}: needs the per-step log; drop --no-log")
+    if args.live and not 0 < args.port < 65536:
+        raise CommandLineError("--port: expected an integer in 1..65535")
+    if args.live and not (math.isfinite(args.speed) and args.speed > 0):
+        raise CommandLineError("--speed: expected a finite number > 0")
+
+
+def _after_run(args: argparse.Namespace, out: FsPath, scenario: Any, result: Result) -> int:
+    """What ``run`` does once its outputs are written: the bag (``--export``) and the live
+    Foxglove view (``--live``)."""
+    if args.export:
+        from .ros.export import export_run
+
+        bag = export_run(out, args.export, result=result, scenario=scenario)
+        (err_console if args.json else out_console).print(f"wrote {bag}", markup=False)
+    if args.live:
+        from .live.command import serve_run
+
+        return serve_run(scenario, result, port=args.port, speed=args.speed, console=err_console)
     return EXIT_OK
 
 
@@ -530,7 +579,7 @@ def _run_group(data: dict[str, Any], args: argparse.Namespace, out: FsPath) -> i
         result = dataclasses.replace(result, log={})
     _finish({scenario.strategy: result}, out, args.json, figures=_wants_figures(args), log_format=args.log_format,
             scenario=scenario)
-    return EXIT_OK
+    return _after_run(args, out, scenario, result)
 
 
 def demo_scenario() -> dict[str, Any]:
