@@ -15,7 +15,8 @@ from typing import Any
 
 _EXPORTS = {
     "WalkerIO": ".core", "Runtime": ".core", "RuntimeParams": ".core", "RuntimeReport": ".core", "Tick": ".core",
-    "WalkerFault": ".core", "WalkerStopped": ".core", "ACTUATOR_BOUNDS": ".core", "SimulatedTime": ".core",
+    "WalkerFault": ".core", "WalkerStopped": ".core", "ACTUATOR_BOUNDS": ".core",
+    "SimulatedTime": ".core", "SimulatedPerson": ".core",
     "SimulatedWalkerIO": ".simulated", "SimClock": ".simulated", "WalkerCollision": ".simulated",
     "FaultyWalkerIO": ".faults", "InjectedFault": ".faults", "FAULTS": ".faults",
     "drive_scenario": ".drive", "check_scenario": ".drive",

@@ -98,6 +98,15 @@ class SimulatedTime(Protocol):
     def set_time_scale(self, scale: float) -> None: ...
 
 
+@runtime_checkable
+class SimulatedPerson(Protocol):
+    """A simulated walker whose simulated person can be given a new destination (the
+    tablet's): ``set_path(path)``, the walker's state kept. A real person knows where
+    they asked to go."""
+
+    def set_path(self, path: Path) -> None: ...
+
+
 #: Bounds of the actuator commands a runtime lets through: ``("levels", values)`` for
 #: discrete devices, ``("abs", limit)`` for continuous ones [SI units]. Names not listed
 #: need only be finite.
@@ -476,10 +485,10 @@ class Runtime:
         """
         if not (math.isfinite(speed) and speed > 0):
             raise ValueError(f"speed: expected a positive number, got {speed!r}")
-        if speed != 1.0:
-            if not isinstance(self.io, SimulatedTime):
-                raise ValueError("speed != 1 needs a simulated walker (a real one runs in real time)")
-            self.io.set_time_scale(speed)
+        if isinstance(self.io, SimulatedTime):  # (re-based on the wall clock now: a released simulated
+            self.io.set_time_scale(speed)        # walker stood still since its last run)
+        elif speed != 1.0:
+            raise ValueError("speed != 1 needs a simulated walker (a real one runs in real time)")
         period = self.params.period_s / speed
         received: list[str] = []
         previous: dict[int, Any] = {}
