@@ -179,6 +179,8 @@ PACKAGE_COMMANDS: dict[str, tuple[str, str]] = {
                                      "the extra ros)"),
     "replay": ("ros.replay_command", "run a strategy offline over a recorded walk (a rosbag2 or MCAP with "
                                      "odometry): what it would have commanded, and the metrics"),
+    "serve": ("tablet.command", "serve the tablet page on 127.0.0.1: choose a destination on the map and "
+                                "watch the walker guide you (ACANTO, thesis §1)"),
 }
 
 #: The bag formats of ``--export`` and ``sharewalk export --format``.
