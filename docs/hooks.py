@@ -54,7 +54,8 @@ rst_to_markdown = _load_sibling("griffe_roles").rst_to_markdown
 API_PACKAGES = ("sharewalk", "sharewalk.geometry", "sharewalk.models", "sharewalk.control", "sharewalk.users",
                 "sharewalk.sim", "sharewalk.metrics", "sharewalk.localization", "sharewalk.planning", "sharewalk.group",
                 "sharewalk.testing", "sharewalk.contract", "sharewalk.envs",
-                "sharewalk.prediction", "sharewalk.people")
+                "sharewalk.prediction", "sharewalk.people", "sharewalk.runtime", "sharewalk.ros", "sharewalk.live",
+                "sharewalk.tablet")
 
 #: Generated pages of the last configuration: src_uri -> Markdown.
 PAGES: dict[str, str] = {}
