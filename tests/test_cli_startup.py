@@ -121,7 +121,7 @@ def test_run_json_without_out_writes_the_data_but_no_figure(tmp_path, scenario):
     code, out, imported, written = cli(tmp_path, "run", scenario.name, "--json")
     assert code == 0
     metrics = one_json_object(out)
-    assert written == ["out/small/log.npz", "out/small/metrics.json"]
+    assert written == ["out/small/log.npz", "out/small/metrics.json", "out/small/run.json"]
     assert json.loads((tmp_path / "out" / "small" / "metrics.json").read_text()) == metrics
     assert "matplotlib" not in imported
 
@@ -131,7 +131,7 @@ def test_run_json_with_figures_draws_them(tmp_path, scenario):
     code, out, imported, written = cli(tmp_path, "run", scenario.name, "--json", "--figures")
     assert code == 0
     one_json_object(out)
-    assert written == ["out/small/errors.png", "out/small/log.npz", "out/small/metrics.json",
+    assert written == ["out/small/errors.png", "out/small/log.npz", "out/small/metrics.json", "out/small/run.json",
                        "out/small/trajectory.png"]
     assert "matplotlib" in imported
 
@@ -143,7 +143,7 @@ def test_run_json_with_an_explicit_out_still_draws_the_figures(tmp_path, scenari
     code, out, _, written = cli(tmp_path, "run", scenario.name, "--out", "o", "--json")
     assert code == 0
     one_json_object(out)
-    assert written == ["o/errors.png", "o/log.npz", "o/metrics.json", "o/trajectory.png"]
+    assert written == ["o/errors.png", "o/log.npz", "o/metrics.json", "o/run.json", "o/trajectory.png"]
 
 
 @pytest.mark.slow
@@ -151,7 +151,7 @@ def test_run_json_no_log_writes_the_metrics_only_without_matplotlib(tmp_path, sc
     code, out, imported, written = cli(tmp_path, "run", scenario.name, "--json", "--no-log")
     assert code == 0
     one_json_object(out)
-    assert written == ["out/small/metrics.json"]
+    assert written == ["out/small/metrics.json", "out/small/run.json"]
     assert "matplotlib" not in imported  # (rich may load: the progress bar shows after 1 s)
 
 

@@ -4,8 +4,7 @@ import textwrap
 from pathlib import Path
 
 import pytest
-
-SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
+from sweep_data import SCENARIOS, TINY
 
 
 @pytest.fixture
@@ -25,20 +24,7 @@ def write_sweep(tmp_path):
     return write
 
 
-#: A tiny sweep: 2 strategies x 2 thresholds x 2 populations x 2 seeds = 16 runs of 0.5 s.
-TINY = """
-seeds = [0, 1]
-metrics = ["mean_abs_lateral_error_m", "brake_time_fraction"]
-[grid]
-"sim.duration_s" = [0.5]
-"controller.theta_q1_deg" = [20.0]
-"controller.strategy" = ["braking", "braking_haptic"]
-"controller.theta_q2_deg" = [40.0, 50.0]
-[populations.drifting]
-user = { model = "drift" }
-[populations.straight]
-user = { model = "straight" }
-"""
+
 
 
 @pytest.fixture

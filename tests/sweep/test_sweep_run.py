@@ -23,7 +23,7 @@ def metrics_of(frame):
 @pytest.fixture(scope="module")
 def reference(tmp_path_factory):
     """The tiny sweep run serially, uninterrupted: (spec, out folder, table)."""
-    from conftest import SCENARIOS, TINY
+    from sweep_data import SCENARIOS, TINY
 
     folder = tmp_path_factory.mktemp("reference")
     path = folder / "tiny.toml"
@@ -100,7 +100,7 @@ def test_interrupted_sweep_resumes_each_run_once_with_the_same_metrics(reference
 
 @pytest.mark.slow
 def test_resuming_another_sweep_into_the_folder_is_refused(reference, write_sweep):
-    from conftest import TINY
+    from sweep_data import TINY
 
     _, result, _ = reference
     other = load_sweep(write_sweep(TINY.replace("seeds = [0, 1]", "seeds = [0, 1, 2]")))
