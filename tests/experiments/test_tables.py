@@ -135,3 +135,13 @@ def test_the_list_gives_each_experiments_columns_and_units(capsys):
     for name, exp in EXPERIMENTS.items():
         assert listed[name]["columns"] == {c: column_unit(c) for c in exp.columns}
     assert listed["braking-thresholds"]["columns"]["braking_time_std_s"] == "s"
+
+
+def test_an_experiments_documents_are_written_beside_its_table(tmp_path):
+    result = ExperimentResult("docs", "t", [{"a_m": 1.0}], ["a_m"], documents={"table10_1.md": "| a |\n"})
+    files = write_experiment(result, tmp_path)
+    assert tmp_path / "table10_1.md" in files and (tmp_path / "table10_1.md").read_text() == "| a |\n"
+    bad = ExperimentResult("docs", "t", [{"a_m": 1.0}], ["a_m"], documents={"../escape.md": "x"})
+    with pytest.raises(ValueError, match="plain file name"):
+        write_experiment(bad, tmp_path / "bad")
+    assert not (tmp_path / "escape.md").exists()

@@ -75,9 +75,11 @@ class ExperimentResult:
     ``summary`` (JSON-ready), ``figures`` (name -> callable building a Figure),
     ``animations`` (name -> callable writing an animation to the path it is given, without
     suffix, and returning the file it wrote: MP4 or GIF), ``runs`` (the simulation
-    results behind the table, by name, for whoever draws or checks more) and ``units``
+    results behind the table, by name, for whoever draws or checks more), ``units``
     (column -> unit string, ``""`` for none): given, it overrides :func:`column_unit`
-    for the columns it names; after construction it holds the unit of every column."""
+    for the columns it names; after construction it holds the unit of every column) and
+    ``documents`` (file name -> text: further files of its own, e.g. a regenerated table
+    of the thesis in Markdown)."""
 
     name: str
     title: str
@@ -88,6 +90,7 @@ class ExperimentResult:
     animations: dict[str, Callable[[FsPath], FsPath]] = field(default_factory=dict)
     runs: dict[str, Any] = field(default_factory=dict)
     units: dict[str, str] = field(default_factory=dict)
+    documents: dict[str, str] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         self.units = {c: self.units.get(c, column_unit(c)) for c in self.columns}
@@ -267,7 +270,7 @@ def write_experiment(result: ExperimentResult, out_dir: str | FsPath) -> list[Fs
     ``pandas.read_csv(f, header=[0, 1])`` reads both), ``table.md``, ``summary.json``
     (rows by column name, and ``units``), ``table.parquet`` when pyarrow is installed
     (the extra ``data``; typed columns, each field's unit in its metadata under ``unit``),
-    one PNG per figure and each animation."""
+    one PNG per figure, each animation and each of its ``documents``."""
     from ..io.outputs import json_ready
     from ..io.parquet import have_pyarrow, write_table
     from ..viz.plots import save
@@ -293,4 +296,9 @@ def write_experiment(result: ExperimentResult, out_dir: str | FsPath) -> list[Fs
         files.append(path)
     for name, write in result.animations.items():
         files.append(write(out / name))
+    for name, text in result.documents.items():
+        if FsPath(name).name != name:
+            raise ValueError(f"documents: expected a plain file name, got {name!r}")
+        (out / name).write_text(text, encoding="utf-8")
+        files.append(out / name)
     return files

@@ -287,7 +287,10 @@ def export_experiment(result: Any, out: str | FsPath, fmt: str) -> list[FsPath]:
     run in ``out/bags/<run>.mcap`` (or ``out/bags/<run>/``). An experiment that kept no
     run with a log is refused (:class:`InputError`, exit 2): its table comes from
     metrics only."""
-    runs = {name: r for name, r in result.runs.items() if r.has_log and r.path is not None}
+    from ..sim.result import Result
+
+    runs = {name: r for name, r in result.runs.items()
+            if isinstance(r, Result) and r.has_log and r.path is not None}
     if not runs:
         raise InputError([("--export", f"experiment {result.name!r} keeps no run with a per-step log and a path "
                                        "(its table is computed from metrics only), so there is nothing to write as "
