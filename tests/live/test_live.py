@@ -263,6 +263,67 @@ def test_stop_ends_waiting_and_playing(demo):
             time.sleep(0.05)
 
 
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _port_frees(result, scenario, port: int) -> None:
+    deadline = time.monotonic() + 5.0  # (the SDK shuts down asynchronously)
+    while True:
+        try:
+            LiveServer(result, scenario, port=port).start().close()
+            return
+        except PortInUseError:
+            assert time.monotonic() < deadline, f"port {port} still in use 5 s after a failed start"
+            time.sleep(0.05)
+
+
+def test_a_failed_start_leaves_no_server_running(demo, monkeypatch):
+    """A failure while building the channels or the static scene closes the server
+    (``__exit__`` does not run when ``__enter__`` raises): the port is free again."""
+    import sharewalk.live.server as server
+
+    scenario, result = demo
+    port = _free_port()
+    with monkeypatch.context() as patch:
+        patch.setattr(server, "signal_schema", lambda fields: (_ for _ in ()).throw(RuntimeError("bad schema")))
+        live = LiveServer(result, scenario, port=port)
+        with pytest.raises(RuntimeError, match="bad schema"), live:
+            pass
+        assert live._server is None
+    _port_frees(result, scenario, port)
+    live = LiveServer(result, scenario, port=port)
+    monkeypatch.setattr(live.run, "static_update", lambda: (_ for _ in ()).throw(ValueError("bad map")))
+    with pytest.raises(ValueError, match="bad map"):
+        live.start()
+    assert live._server is None
+    _port_frees(result, scenario, port)
+
+
+def test_the_sigterm_handler_only_raises():
+    """SIGTERM lands on the main thread between bytecodes, possibly inside Event.wait():
+    its handler takes no lock (no Event.set(), which would deadlock there), it raises."""
+    import os
+    import signal
+
+    from sharewalk.live import command
+
+    before = signal.getsignal(signal.SIGTERM)
+    event = threading.Event()
+    previous = command._on_sigterm()
+    try:
+        assert previous is before
+        with pytest.raises(command.Terminated):
+            os.kill(os.getpid(), signal.SIGTERM)
+            event.wait(5.0)  # (interrupted by the handler's exception)
+        assert not event.is_set()
+    finally:
+        command._restore_sigterm(previous)
+    assert signal.getsignal(signal.SIGTERM) is before
+
+
 def test_port_in_use_is_an_input_error(demo):
     scenario, result = demo
     with socket.socket() as s:

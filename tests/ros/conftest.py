@@ -31,7 +31,8 @@ strategy = "braking_haptic"
 obstacles = [[[2, 2], [3, 2], [3, 3], [2, 3]]]
 """
 
-#: Path following on the unicycle with dead-reckoning localization, two walkers.
+#: Path following on the unicycle with dead-reckoning localization, two walkers; the start
+#: heading 365 deg (> 180 deg: its quaternion gives 5 deg, the log 365 deg).
 ESTIMATED = """
 [sim]
 dt_s = 0.007
@@ -42,7 +43,7 @@ batch = 2
 waypoints = [[0, 0], [4, 1], [8, 0]]
 [vehicle]
 model = "unicycle"
-pose = [0.0, 0.3, 5.0]
+pose = [0.0, 0.3, 365.0]
 [user]
 model = "drift"
 [user.speed]

@@ -155,12 +155,75 @@ def test_batch_runs_get_one_namespace_per_walker_and_the_estimate(estimated_run)
     np.testing.assert_allclose(cov[:, 0], log["est.P_xx"][active1, 1], atol=1e-12)
     np.testing.assert_allclose(cov[:, 1], log["est.P_xy"][active1, 1], atol=1e-12)
     np.testing.assert_allclose(cov[:, 7], log["est.P_yy"][active1, 1], atol=1e-12)
-    np.testing.assert_allclose(cov[:, 35], log["est.sigma_theta"][active1, 1] ** 2, atol=1e-12)
+    np.testing.assert_array_equal(cov[:, 6], cov[:, 1])  # symmetric
+    # the full pose covariance: x-yaw, y-yaw (both halves) and the yaw variance as logged, no sqrt
+    for i, j, col in ((0, 5, "est.P_xtheta"), (1, 5, "est.P_ytheta"), (5, 5, "est.P_thetatheta")):
+        np.testing.assert_array_equal(cov[:, 6 * i + j], log[col][active1, 1], err_msg=col)
+        np.testing.assert_array_equal(cov[:, 6 * j + i], log[col][active1, 1], err_msg=col)
+    assert np.abs(cov[:, 5]).max() > 0 and np.abs(cov[:, 11]).max() > 0  # (the cross terms are not all 0)
+    z = [6 * i + j for i in range(6) for j in range(6) if i in (2, 3, 4) or j in (2, 3, 4)]
+    assert not cov[:, z].any()  # z, roll, pitch: not estimated
     assert cov[-1, 0] > 0  # dead reckoning grows uncertain
     assert sorted(tr.child_frame_id for tr in got["/tf"][1][1].transforms) == ["walker_0/base_link",
                                                                                "walker_1/base_link"]
     assert [(s.header.frame_id, s.child_frame_id) for s in got["/tf_static"][0][1].transforms] == [
         ("map", "walker_0/odom"), ("map", "walker_1/odom")]
+
+
+def test_static_topics_are_offered_reliable_transient_local_keep_last_1(estimated_run, braked_run):
+    """tf2 and RViz subscribe /tf_static (and a map) transient-local: ros2 bag play must
+    offer it so, which it reads from metadata.yaml (rosbag2) or the channel (MCAP)."""
+    from rosbags.interfaces import QosDurability, QosHistory, QosReliability
+    from rosbags.rosbag2 import Reader
+    from ruamel.yaml import YAML
+
+    _, out, _, _ = estimated_run
+    meta = YAML(typ="safe").load((out / "run_bag" / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    offered = {t["topic_metadata"]["name"]: t["topic_metadata"]["offered_qos_profiles"]
+               for t in meta["topics_with_message_count"]}
+    for topic in ("/tf_static", "/plan", "/map_markers"):
+        (qos,) = offered[topic]
+        assert (qos["history"], qos["depth"], qos["reliability"], qos["durability"]) == ("keep_last", 1, "reliable",
+                                                                                "transient_local"), topic
+    assert offered["/tf"] == [] and offered["/walker_0/odom"] == []  # the streams: as recorded (none)
+    for bag in (out / "run_bag", braked_run[1] / "run.mcap"):
+        with Reader(bag) as reader:
+            conns = {c.topic: c for c in reader.connections}
+        (qos,) = conns["/tf_static"].ext.offered_qos_profiles
+        assert qos.durability == QosDurability.TRANSIENT_LOCAL and qos.reliability == QosReliability.RELIABLE
+        assert qos.history == QosHistory.KEEP_LAST and qos.depth == 1
+
+
+def test_a_bad_run_description_exits_2_naming_the_key(braked_run, tmp_path, capsys):
+    _, out, _, _ = braked_run
+    good = json.loads((out / "run.json").read_text())
+    cases = {
+        "landmarks": {"landmarks": [[1.0]]},
+        "obstacles[0]": {"obstacles": [[["a", 1], [2, 2], [3, 3]]]},
+        "walls[0]": {"walls": [[[0, 0], [1, 0], [1]]]},
+        "path": {"path": {**good["path"], "x_m": ["a", "b"]}},
+        "replans[0]": {"replans": [{"t_s": 1.0, "x_m": [0, 1], "y_m": [0], "theta_rad": [0, 0]}]},
+    }
+    folder = tmp_path / "bad"
+    folder.mkdir()
+    (folder / "log.npz").write_bytes((out / "log.npz").read_bytes())
+    for key, change in cases.items():
+        (folder / "run.json").write_text(json.dumps({**good, **change}))
+        assert main(["export", str(folder)]) == 2, key
+        err = capsys.readouterr().err
+        assert str(folder / "run.json") in err and key in err and "Traceback" not in err, (key, err)
+    assert sorted(p.name for p in folder.iterdir()) == ["log.npz", "run.json"]
+
+
+def test_experiment_runs_named_alike_get_their_own_bags(braked_run, tmp_path):
+    from sharewalk.experiments.base import ExperimentResult
+    from sharewalk.sim.scenario import load_scenario, simulate
+
+    result = simulate(load_scenario(braked_run[0]))
+    kept = ExperimentResult("kept", "t", [], [], {}, runs={"a/b": result, "a_b": result, "A b": result})
+    files = export.export_experiment(kept, tmp_path, "mcap")
+    assert [f.name for f in files] == ["a_b.mcap", "a_b-2.mcap", "A_b-3.mcap"]
+    assert all(f.is_file() for f in files)
 
 
 def test_a_failure_mid_write_leaves_nothing(braked_run, tmp_path, monkeypatch):

@@ -1,6 +1,8 @@
 """sharewalk replay: a strategy run offline over a bag's odometry; round trips and bad bags."""
 
+import copy
 import json
+import re
 
 import numpy as np
 import pyarrow.parquet as pq
@@ -8,6 +10,7 @@ import pytest
 from rosbags.rosbag2 import StoragePlugin, Writer
 
 from sharewalk.cli import main
+from sharewalk.ros import export
 from sharewalk.ros.export import bag_messages
 from sharewalk.ros.messages import Builder
 
@@ -37,6 +40,7 @@ def test_an_exported_run_replays_to_the_commands_it_applied(braked_run, tmp_path
     np.testing.assert_array_equal(t["applied.brake"], log["act.brake"][active, 0])
     np.testing.assert_array_equal(t["applied.bracelet"], log["act.bracelet"][active, 0])
     np.testing.assert_array_equal(t["ctrl.q"], log["ctrl.q"][active, 0])  # the hybrid state too
+    np.testing.assert_allclose(t["theta"], log["theta"][active, 0], rtol=0, atol=1e-12)
     assert np.any(t["applied.brake"] != 0) and np.any(t["applied.bracelet"] != 0)
     # what was commanded reaches the brakes 14 steps (0.098 s of 0.1 s at 7 ms) later
     delay = round(0.1 / 0.007)
@@ -71,16 +75,22 @@ def test_a_batch_walker_replays_from_its_estimate(estimated_run, tmp_path, capsy
     assert code == 0, err
     assert got["odometry_topic"] == "/walker_1/odom/estimate"
     assert got["messages"] == int((log["active"][:, 1] > 0.5).sum())
-    assert got["agreement_authority"] == 1.0
+    # path following always hands the robot all authority: compare what depends on the pose seen
+    t = pq.read_table(tmp_path / "r" / "replay.parquet").to_pydict()
+    active = log["active"][:, 1] > 0.5
+    np.testing.assert_allclose(t["theta"], log["est.theta"][active, 1], rtol=0, atol=1e-12)  # 365 deg, not 5
+    for col in ("ctrl.l_y", "ctrl.theta_tilde", "ctrl.e_theta", "ctrl.s"):
+        np.testing.assert_allclose(t[col], log[col][active, 1], rtol=0, atol=1e-9, err_msg=col)
+    assert log["est.theta"][0, 1] > np.pi and np.ptp(t["ctrl.theta_tilde"]) > 0.1  # (not vacuous: they move)
     code, _, err = replay(capsys, out / "run_bag", scenario, tmp_path / "q", "--walker", "7")
     assert code == 2 and "/walker_7/odom" in err and "no odometry topic" in err
 
 
-def write_bag(folder, items, extra=None):
+def write_bag(folder, items, extra=None, storage=StoragePlugin.MCAP):
     """A rosbag2 folder (MCAP storage) of ``(topic, type, stamp, message)`` items."""
     b = Builder()
     conns = {}
-    with Writer(folder, version=9, storage_plugin=StoragePlugin.MCAP) as w:
+    with Writer(folder, version=9, storage_plugin=storage) as w:
         if extra is not None:
             extra(w)
         for topic, kind, ns, msg in items:
@@ -120,6 +130,22 @@ def test_bad_bags_exit_2_naming_the_file_and_topic_and_write_nothing(braked_run,
                         for t, k, ns, _ in odom[10:11]] + odom[11:]
     cases["header stamps back"] = (write_bag(tmp_path / "header", [i for i in items if i[0] != "/odom"] + back),
                                    "/odom", "non-monotonic header stamps")
+    auth = [i for i in items if i[0] == "/authority"]
+    cases["commands out of order"] = (write_bag(tmp_path / "auth", [i for i in items if i[0] != "/authority"]
+                                                + auth[:5] + [auth[6], auth[5]] + auth[7:]),
+                                      "/authority", "non-monotonic stamps")
+    cases["sqlite3 out of order"] = (write_bag(tmp_path / "sqlite", swapped, storage=StoragePlugin.SQLITE3),
+                                     "/odom", "non-monotonic stamps")
+
+    def with_covariance(name, index, value):
+        odometry = copy.deepcopy(odom)
+        for _, _, _, msg in odometry[3:]:
+            msg.pose.covariance[index] = value
+        return write_bag(tmp_path / name, [i for i in items if i[0] != "/odom"] + odometry)
+
+    cases["NaN covariance"] = (with_covariance("nan", 35, np.nan), "/odom", "non-finite pose covariance")
+    cases["negative variance"] = (with_covariance("neg", 7, -1e-3), "/odom", "negative variance")
+    cases["asymmetric covariance"] = (with_covariance("asym", 5, 1e-3), "/odom", "asymmetric pose covariance")
     data = (out / "run.mcap").read_bytes()
     (tmp_path / "truncated.mcap").write_bytes(data[: len(data) // 2])
     cases["truncated"] = (tmp_path / "truncated.mcap", "", "truncated or damaged")
@@ -131,6 +157,84 @@ def test_bad_bags_exit_2_naming_the_file_and_topic_and_write_nothing(braked_run,
         assert code == 2, name
         assert str(bag) in err and topic in err and message in err, (name, err)
         assert "Traceback" not in err and not target.exists(), name
+
+
+def test_the_order_check_reads_the_files_metadata_lists(braked_run, tmp_path, capsys):
+    """A file beside the bag that metadata.yaml does not list is no part of it; an
+    in-order sqlite3 rosbag2 replays as its MCAP twin does."""
+    scenario, out, _, _ = braked_run
+    items = exported(braked_run)
+    bag = write_bag(tmp_path / "bag", items)
+    odom = [i for i in items if i[0] == "/odom"]
+    stray = write_bag(tmp_path / "stray", odom[:3] + [odom[4], odom[3]])
+    (bag / "notes.mcap").write_bytes(next(stray.glob("*.mcap")).read_bytes())
+    code, got, err = replay(capsys, bag, scenario, tmp_path / "r")
+    assert code == 0, err
+    code, lite, err = replay(capsys, write_bag(tmp_path / "lite", items, storage=StoragePlugin.SQLITE3), scenario,
+                             tmp_path / "s")
+    assert code == 0, err
+    assert lite["agreement_authority"] == got["agreement_authority"] == 1.0
+
+
+def test_a_probabilistic_run_replays_from_its_full_covariance(tmp_path, capsys):
+    """§8 (the probabilistic approach of chapter 8 over the EKF): the strategy reads the
+    pose covariance, x-yaw and y-yaw included; the replay over the estimate topic gives
+    the covariance-derived signals of the run."""
+    text = (ROOT / "scenarios" / "probabilistic_open.toml").read_text()
+    scenario = tmp_path / "probabilistic.toml"
+    scenario.write_text(re.sub(r"duration_s = [0-9.]+", "duration_s = 2.0", text, count=1))
+    from sharewalk.ros.export import export_run
+    from sharewalk.sim.scenario import load_scenario, simulate
+
+    parsed = load_scenario(scenario)
+    result = simulate(parsed)
+    export_run(tmp_path / "run", "mcap", result=result, scenario=parsed)
+    code, got, err = replay(capsys, tmp_path / "run" / "run.mcap", scenario, tmp_path / "r")
+    assert code == 0 and got["odometry_topic"] == "/odom/estimate", err
+    t = pq.read_table(tmp_path / "r" / "replay.parquet").to_pydict()
+    active = result.log["active"][:, 0] > 0.5
+    log = {k: v[active, 0] for k, v in result.log.items()}
+    assert np.abs(log["est.P_xtheta"]).max() > 0  # the cross terms are there to be lost
+    np.testing.assert_array_equal(t["applied_authority"], log["authority"])
+    for col in ("ctrl.q", "ctrl.p_gamma1", "ctrl.p_gamma2", "ctrl.vdot_std", "ctrl.l_y", "ctrl.theta_tilde"):
+        np.testing.assert_allclose(t[col], log[col], rtol=0, atol=1e-12, err_msg=col)
+    assert np.ptp(t["ctrl.p_gamma1"]) > 0.01  # (the reliability moves: the check is not vacuous)
+
+
+def test_a_replanned_run_writes_each_path_and_is_refused(tmp_path, capsys):
+    """§3.3: a re-planned walk has each adopted path on /plan when it was adopted; the
+    replay refuses it (exit 2): it would not reproduce the path switches."""
+    text = (ROOT / "scenarios" / "replanning_crossing.toml").read_text()
+    scenario = tmp_path / "crossing.toml"
+    scenario.write_text(re.sub(r"duration_s = [0-9.]+", "duration_s = 6.0", text, count=1))
+    from mcap.reader import make_reader
+    from mcap_ros2.decoder import DecoderFactory
+
+    from sharewalk.io.run_description import stamp_ns
+    from sharewalk.ros.export import export_run
+    from sharewalk.sim.scenario import load_scenario, simulate
+
+    parsed = load_scenario(scenario)
+    result = simulate(parsed)
+    events = [e for e in result.info["replan_events"] if e["kind"] == "replan"]
+    assert len(events) == 1
+    bag = export_run(tmp_path / "run", "mcap", result=result, scenario=parsed)
+    with open(bag, "rb") as f:
+        plans = [(msg.log_time, d) for _, _, msg, d in make_reader(f, decoder_factories=[DecoderFactory()])
+                 .iter_decoded_messages(topics=["/plan"])]
+    assert [ns for ns, _ in plans] == [stamp_ns(0.0), stamp_ns(events[0]["t"])]
+    for (_, msg), path in zip(plans, (parsed.path, events[0]["path"]), strict=True):
+        np.testing.assert_allclose([p.pose.position.x for p in msg.poses], path.samples.x, atol=1e-12)
+        np.testing.assert_allclose([p.pose.position.y for p in msg.poses], path.samples.y, atol=1e-12)
+    assert np.abs(events[0]["path"].samples.y).max() > 0.5  # (a detour: another path than the first)
+    code, _, err = replay(capsys, bag, scenario, tmp_path / "r")
+    assert code == 2 and "/plan" in err and "re-planned during the run" in err and str(bag) in err, err
+    assert not (tmp_path / "r").exists()
+    from sharewalk.errors import InputError
+    from sharewalk.experiments.base import ExperimentResult
+
+    with pytest.raises(InputError, match="re-planned during the run: the path at t = 0"):  # (no scenario there)
+        export.export_experiment(ExperimentResult("x", "t", [], [], {}, runs={"crossing": result}), tmp_path, "mcap")
 
 
 def test_a_walk_on_another_path_is_refused(braked_run, tmp_path, capsys):

@@ -47,39 +47,52 @@ def serve_run(scenario: Any, result: Any, *, port: int = 8765, speed: float = 1.
         say(f"live: serving {live.run.rows} steps of {live.run.walkers} walker(s) on {live.url} ({rate})")
         say(f"live: in Foxglove, Open connection > Foxglove WebSocket > {live.url}; layout: Layouts > Import "
             f"from file > {layout_path()}")
-        previous = _on_sigterm(live.stop)
+        previous = _on_sigterm()
+        stage = "before a client connected"
         try:
             if not live.wait_for_client(wait_for_client_s):
-                say("live: stopped (SIGTERM) before a client connected" if live.stopped else
+                say("live: stopped before a client connected" if live.stopped else
                     f"live: no client connected within {wait_for_client_s:g} s; stopping")
                 return 0
+            stage = ""
             say("live: client connected; playing")
             played = live.play()
             t = live.run.t
             if live.stopped:
-                say(f"live: stopped (SIGTERM) after {played} steps")
+                say(f"live: stopped after {played} steps")
                 return 0
             say(f"live: played {played} steps ({t[played - 1] - t[0]:.2f} s simulated); serving the last frame "
                 "until Ctrl-C" if played else "live: nothing played")
             live.hold(hold_s)
-            if live.stopped:
-                say("live: stopped (SIGTERM)")
         except KeyboardInterrupt:
-            say(f"live: stopped (Ctrl-C) after {live.rows_played} steps")
+            say(f"live: stopped (Ctrl-C) {stage or f'after {live.rows_played} steps'}")
+        except Terminated:
+            say(f"live: stopped (SIGTERM) {stage or f'after {live.rows_played} steps'}")
         finally:
             _restore_sigterm(previous)
     return 0
 
 
-def _on_sigterm(stop: Any) -> Any:
-    """SIGTERM stops the server as Ctrl-C does (exit 0); the previous handler, to restore
-    (None off the main thread, where no handler can be installed)."""
+class Terminated(BaseException):  # noqa: N818 (a signal, as KeyboardInterrupt)
+    """Raised out of the SIGTERM handler, as SIGINT raises :class:`KeyboardInterrupt`."""
+
+
+def _raise_terminated(signum: int, frame: Any) -> None:
+    # Raising (and nothing else): the handler runs on the main thread between bytecodes,
+    # possibly inside ``Event.wait()``; taking a lock here (``Event.set()``) could deadlock
+    raise Terminated
+
+
+def _on_sigterm() -> Any:
+    """SIGTERM stops the server as Ctrl-C does (exit 0): its handler raises
+    :class:`Terminated`. Returns the previous handler, to restore (None off the main
+    thread, where no handler can be installed)."""
     import signal
     import threading
 
     if threading.current_thread() is not threading.main_thread():
         return None
-    return signal.signal(signal.SIGTERM, lambda *_: stop())
+    return signal.signal(signal.SIGTERM, _raise_terminated)
 
 
 def _restore_sigterm(previous: Any) -> None:

@@ -102,6 +102,7 @@ class LiveServer:
         from foxglove.channels import FrameTransformsChannel, LogChannel, SceneUpdateChannel
         from foxglove.websocket import Capability
 
+        static = self.run.static_update()  # (before binding: a failure here leaves no server running)
         self._context = context = foxglove.Context()  # kept: dropping it detaches the server from the channels
         try:
             self._server = foxglove.start_server(name=self.name, host=self.host, port=self.requested_port,
@@ -113,13 +114,17 @@ class LiveServer:
                                        "use (another server, or an earlier sharewalk --live?); choose another port")]
                                      ) from None
             raise InputError([("--live", f"cannot serve on {self.host}:{self.requested_port}: {exc}")]) from None
-        self._map = SceneUpdateChannel(MAP_TOPIC, context=context)
-        self._scene = SceneUpdateChannel(SCENE_TOPIC, context=context)
-        self._tf = FrameTransformsChannel(TF_TOPIC, context=context)
-        self._signals = foxglove.Channel(SIGNALS_TOPIC, schema=signal_schema(self.run.fields), context=context)
-        self._events = LogChannel(EVENTS_TOPIC, context=context)
-        self._static = self.run.static_update()
-        self._publish_static()
+        try:  # the server is bound: whatever fails now closes it (``__exit__`` does not run when ``__enter__`` raises)
+            self._map = SceneUpdateChannel(MAP_TOPIC, context=context)
+            self._scene = SceneUpdateChannel(SCENE_TOPIC, context=context)
+            self._tf = FrameTransformsChannel(TF_TOPIC, context=context)
+            self._signals = foxglove.Channel(SIGNALS_TOPIC, schema=signal_schema(self.run.fields), context=context)
+            self._events = LogChannel(EVENTS_TOPIC, context=context)
+            self._static = static
+            self._publish_static()
+        except BaseException:
+            self.close()
+            raise
         return self
 
     @property

@@ -13,7 +13,8 @@ frames ``odom`` and ``base_link`` get the prefix ``walker_<i>/`` likewise):
 =============================  ===============================  ==========================================
 topic                          type                             content [unit]
 =============================  ===============================  ==========================================
-``/plan``                      ``nav_msgs/msg/Path``            the planned path in ``map``, once at t = 0
+``/plan``                      ``nav_msgs/msg/Path``            the planned path in ``map`` at t = 0, then
+                                                                each re-planned path when it was adopted
 ``/map_markers``               ``visualization_msgs/msg/        obstacles and walls (``LINE_STRIP``
                                MarkerArray``                    outlines), landmarks (``SPHERE_LIST``), once
 ``/tf_static``                 ``tf2_msgs/msg/TFMessage``       ``map -> odom``: the identity (no drift)
@@ -39,9 +40,15 @@ topic                          type                             content [unit]
 A message at log row ``k`` carries the state at the start of the step ``[t_k, t_k + dt)``
 (the pose) and what happened during it (the twist, the applied commands): the log's
 convention. Only the rows where the walker was active are written. The odometry's pose
-covariance is zero for the truth; for the estimate it is the logged ``P_xx``, ``P_xy``,
-``P_yy`` and ``sigma_theta**2``: the x-yaw and y-yaw cross-covariances are not in the log
-and are written as 0.
+covariance is zero for the truth; for the estimate it is the logged pose covariance
+``est.P_xx``, ``est.P_xy``, ``est.P_yy``, ``est.P_xtheta``, ``est.P_ytheta`` and
+``est.P_thetatheta`` at the (x, y, yaw) entries of the row-major 6x6 matrix (indices 0, 1/6,
+7, 5/30, 11/31 and 35); a log written before the cross terms were logged gives
+``est.sigma_theta**2`` for the yaw and 0 for x-yaw and y-yaw.
+
+``/plan``, ``/map_markers`` and ``/tf_static`` are offered reliable, transient-local,
+keep-last-1 (:data:`LATCHED_TOPICS`), as ROS 2 publishes a static transform and a map:
+``ros2 bag play`` then serves them to a late subscriber such as tf2 and RViz.
 
 Every bag is written under a temporary name beside its destination and renamed when
 complete: a failure leaves nothing half-written.
@@ -80,8 +87,15 @@ INTENT_COLUMNS = ("v_user", "omega_user")
 #: Log columns written on ``P/errors/<name>``.
 ERROR_COLUMNS = ("s", "l_y", "distance", "theta_tilde", "e_theta", "clearance")
 #: Estimate columns that go into ``P/odom/estimate`` (the rest go to ``P/estimator/<name>``).
-ESTIMATE_COLUMNS = ("est.x", "est.y", "est.theta", "est.P_xx", "est.P_xy", "est.P_yy", "est.sigma_theta",
-                    "est.sigma_xy")
+ESTIMATE_COLUMNS = ("est.x", "est.y", "est.theta", "est.P_xx", "est.P_xy", "est.P_yy", "est.P_xtheta",
+                    "est.P_ytheta", "est.P_thetatheta", "est.sigma_theta", "est.sigma_xy")
+#: Topics offered reliable, transient-local, keep-last-1 (latched): what tf2 and RViz
+#: subscribe ``/tf_static`` and a map with.
+LATCHED_TOPICS = ("/plan", "/map_markers", "/tf_static")
+
+
+_NO_PATH_REPLANNED = ("re-planned during the run: the path at t = 0 is not in the result (it ends on its last "
+                      "detour); expected the run with its scenario")
 
 
 def _read_log(run_dir: FsPath) -> tuple[dict[str, np.ndarray], FsPath]:
@@ -146,6 +160,7 @@ def bag_messages(log: Mapping[str, np.ndarray], desc: Mapping[str, Any],
     path = desc["path"]
     yield "/plan", m.PATH, t0, b.path(t0, "map", np.asarray(path["x_m"]), np.asarray(path["y_m"]),
                                      np.asarray(path["theta_rad"]))
+    replans = sorted(desc.get("replans") or [], key=lambda r: float(r["t_s"]))  # each adopted path, when adopted
     markers = []
     for ns_name, rings, rgba in (("obstacles", desc.get("obstacles", []), (0.45, 0.45, 0.45, 1.0)),
                                  ("walls", desc.get("walls", []), (0.1, 0.1, 0.1, 1.0))):
@@ -163,6 +178,11 @@ def bag_messages(log: Mapping[str, np.ndarray], desc: Mapping[str, Any],
         if not live:
             continue
         ns = stamp_ns(float(t_all[k, 0]))
+        while replans and stamp_ns(float(replans[0]["t_s"])) <= ns:
+            r = replans.pop(0)
+            at = max(stamp_ns(float(r["t_s"])), t0 + 1)  # after the path of t = 0
+            yield "/plan", m.PATH, at, b.path(at, "map", np.asarray(r["x_m"]), np.asarray(r["y_m"]),
+                                              np.asarray(r["theta_rad"]))
         yield "/tf", m.TF, ns, b.tf([b.transform(ns, f"{frame[i]}odom", f"{frame[i]}base_link", cols["x"][k, i],
                                                  cols["y"][k, i], cols["theta"][k, i]) for i in live])
         for i in live:
@@ -175,7 +195,11 @@ def bag_messages(log: Mapping[str, np.ndarray], desc: Mapping[str, Any],
                 if "est.P_xx" in cols:
                     cov[0], cov[1], cov[6], cov[7] = (cols["est.P_xx"][k, i], cols["est.P_xy"][k, i],
                                                       cols["est.P_xy"][k, i], cols["est.P_yy"][k, i])
-                if "est.sigma_theta" in cols:
+                if "est.P_thetatheta" in cols:
+                    cov[35] = cols["est.P_thetatheta"][k, i]
+                    cov[5] = cov[30] = cols["est.P_xtheta"][k, i]
+                    cov[11] = cov[31] = cols["est.P_ytheta"][k, i]
+                elif "est.sigma_theta" in cols:  # (a log from before the full covariance was logged)
                     cov[35] = cols["est.sigma_theta"][k, i] ** 2
                 yield f"{p}/odom/estimate", m.ODOMETRY, ns, b.odometry(
                     ns, "map", f"{f}base_link", float(cols["est.x"][k, i]), float(cols["est.y"][k, i]),
@@ -198,7 +222,12 @@ def write_bag(log: Mapping[str, np.ndarray], desc: Mapping[str, Any], target: st
     folder), under a temporary name renamed when complete. Returns its summary: topics
     with their type and message count, messages, start stamp [ns], duration [s]."""
     m.typestore()  # (without rosbags: an InputError naming the extra)
+    from rosbags.interfaces import Qos, QosDurability, QosHistory, QosLiveliness, QosReliability, QosTime
     from rosbags.rosbag2 import StoragePlugin, Writer
+
+    never = QosTime(0, 0)  # (deadline, lifespan, lease: ROS 2's "unspecified")
+    latched = (Qos(QosHistory.KEEP_LAST, 1, QosReliability.RELIABLE, QosDurability.TRANSIENT_LOCAL, never, never,
+                   QosLiveliness.AUTOMATIC, never, False),)
 
     if fmt not in FORMATS:
         raise InputError([("format", f"expected one of {list(FORMATS)}, got {fmt!r}")])
@@ -223,7 +252,9 @@ def write_bag(log: Mapping[str, np.ndarray], desc: Mapping[str, Any], target: st
             for topic, msgtype, ns, msg in bag_messages(log, desc, builder):
                 conn = connections.get(topic)
                 if conn is None:
-                    conn = connections[topic] = writer.add_connection(topic, msgtype, typestore=builder.store)
+                    conn = connections[topic] = writer.add_connection(
+                        topic, msgtype, typestore=builder.store,
+                        offered_qos_profiles=latched if topic in LATCHED_TOPICS else ())
                     topics[topic] = {"type": msgtype, "count": 0}
                 writer.write(conn, ns, builder.serialize(msg))
                 topics[topic]["count"] += 1
@@ -267,7 +298,8 @@ def export_run(run_dir: str | FsPath, fmt: str = "mcap", *, out: str | FsPath | 
         folder.mkdir(parents=True, exist_ok=True)
         desc = describe_result(result, scenario)
         if desc["path"] is None:
-            raise InputError([("path", "the run has no planned path to export")], str(folder))
+            raise InputError([("path", _NO_PATH_REPLANNED if desc.get("replans") else
+                               "the run has no planned path to export")], str(folder))
         write_description(folder, desc)
         log, log_source = result.log, str(folder)
     else:
@@ -284,7 +316,9 @@ def export_run(run_dir: str | FsPath, fmt: str = "mcap", *, out: str | FsPath | 
 
 def export_experiment(result: Any, out: str | FsPath, fmt: str) -> list[FsPath]:
     """The bags of an experiment's kept runs (``result.runs`` with a per-step log), one per
-    run in ``out/bags/<run>.mcap`` (or ``out/bags/<run>/``). An experiment that kept no
+    run in ``out/bags/<run>.mcap`` (or ``out/bags/<run>/``; ``<run>`` is the run's name with
+    other characters than letters, digits, ``-_.`` replaced by ``_``, and a suffix ``-2``,
+    ``-3``... for a name already taken, ignoring case). An experiment that kept no
     run with a log is refused (:class:`InputError`, exit 2): its table comes from
     metrics only."""
     from ..sim.result import Result
@@ -297,15 +331,23 @@ def export_experiment(result: Any, out: str | FsPath, fmt: str) -> list[FsPath]:
                                        "a bag; export a scenario run instead: sharewalk run SCENARIO.toml --export "
                                        f"{fmt}")])
     files = []
+    taken: set[str] = set()
     for name, run in runs.items():
-        safe = "".join(c if c.isalnum() or c in "-_." else "_" for c in str(name)) or "run"
+        safe = base = "".join(c if c.isalnum() or c in "-_." else "_" for c in str(name)) or "run"
+        n = 1
+        while safe.lower() in taken:  # two names that sanitise alike (or differ in case only): a suffix
+            n += 1
+            safe = f"{base}-{n}"
+        taken.add(safe.lower())
         target = FsPath(out) / "bags" / (f"{safe}.mcap" if fmt == "mcap" else safe)
         desc = describe_result(run, name=f"{result.name}/{name}")
+        if desc["path"] is None:
+            raise InputError([("--export", f"run {name!r}: {_NO_PATH_REPLANNED}")], result.name)
         check_log(run.log, f"{result.name}: run {name!r}")
         write_bag(run.log, desc, target, fmt)
         files.append(target)
     return files
 
 
-__all__ = ["DEFAULT_NAMES", "FORMATS", "RUN_DESCRIPTION", "bag_messages", "check_log", "describe_result",
+__all__ = ["DEFAULT_NAMES", "FORMATS", "LATCHED_TOPICS", "RUN_DESCRIPTION", "bag_messages", "check_log", "describe_result",
            "export_experiment", "export_run", "read_description", "write_bag"]

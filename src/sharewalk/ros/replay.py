@@ -2,13 +2,19 @@
 
 :func:`read_walk` reads a rosbag2 folder or an MCAP file (with ``rosbags``' reader) and
 checks it: the odometry topic (``nav_msgs/msg/Odometry``) must be there with strictly
-increasing stamps, every topic must be of a standard message type (ROS 2 Jazzy's), the
-planned path must be on ``/plan``; the applied commands (``P/authority``,
-``P/actuators/<name>``) are read when present. :func:`replay` then steps the strategy
+increasing stamps and a valid pose covariance (finite, symmetric, with a non-negative
+diagonal), every topic must be of a standard message type (ROS 2 Jazzy's), the planned
+path must be on ``/plan``, once (a walk re-planned during the run, with several paths on
+``/plan``, is refused: the replay does not reproduce the path switches nor the waits of
+§3.3); the applied commands (``P/authority``, ``P/actuators/<name>``) are read when
+present. Every topic read must have been written in stamp order (rosbags' reader sorts
+by stamp, so the order is read from the files themselves: the MCAP files listed in
+``metadata.yaml``, or the ``messages`` table of a sqlite3 rosbag2 in insertion order). :func:`replay` then steps the strategy
 at each odometry message as the simulator does (:mod:`sharewalk.sim.loop`):
 
 * the observation at message ``k`` is its pose (``x``, ``y``, the yaw of the quaternion,
-  unwrapped to be continuous as the simulator's heading is) and the velocities of
+  unwrapped to be continuous as the simulator's heading is, on the 2 pi branch whose first
+  heading is nearest the scenario's start heading) and the velocities of
   message ``k - 1``'s twist (``v = linear.x``, ``omega = angular.z``; zero at the first
   message): in a bag of :mod:`sharewalk.ros.export` the twist at ``k`` is the motion over
   the step that starts at ``k``, which the controller measures at ``k + 1``. The pose
@@ -150,7 +156,7 @@ def read_walk(bag: str | FsPath, namespace: str = "", odom_topic: str | None = N
     except Exception as exc:  # a truncated or damaged file: rosbags' ReaderError and what it lets through
         raise InputError([("", f"cannot read the bag (truncated or damaged?): {type(exc).__name__}: {exc}")],
                          source) from None
-    _check_file_order(path, odom_topic, source)
+    _check_file_order(path, sorted(wanted), source)
     odom_rows = rows[odom_topic]
     if not odom_rows:
         raise InputError([(odom_topic, "no odometry message")], source)
@@ -166,6 +172,7 @@ def read_walk(bag: str | FsPath, namespace: str = "", odom_topic: str | None = N
     msgs = [msg for _, msg in odom_rows]
     theta = np.unwrap([m.yaw(msg.pose.pose.orientation) for msg in msgs])
     cov = np.array([msg.pose.covariance for msg in msgs], dtype=float).reshape(-1, 6, 6)
+    _check_covariance(cov, stamps, odom_topic, source)
     cov3 = cov[:, [0, 1, 5]][:, :, [0, 1, 5]]
     walk = Walk(source=source, topic=odom_topic, stamps_ns=stamps,
                 x=np.array([msg.pose.pose.position.x for msg in msgs]),
@@ -177,16 +184,20 @@ def read_walk(bag: str | FsPath, namespace: str = "", odom_topic: str | None = N
     if bad:
         raise InputError([(odom_topic, f"non-finite {', '.join(bad)}: expected finite poses and twists")], source)
     plan_msgs = rows["/plan"]
-    if not plan_msgs or not plan_msgs[-1][1].poses:
+    if not plan_msgs or not plan_msgs[0][1].poses:
         raise InputError([("/plan", "missing planned path: the nav_msgs/msg/Path has no poses")], source)
-    poses = plan_msgs[-1][1].poses
+    if len(plan_msgs) > 1:
+        when = ", ".join(f"{(st - plan_msgs[0][0]) / 1e9:.3f}" for st, _ in plan_msgs[1:])
+        raise InputError([("/plan", f"re-planned during the run: {len(plan_msgs) - 1} more path(s) at t = {when} s "
+                                    "after the first; the replay steps one strategy on one path and does not "
+                                    "reproduce the path switches nor the waits of re-planning: expected a walk "
+                                    "on one path (replay a run without [replanning])")], source)
+    poses = plan_msgs[0][1].poses
     walk.plan = (np.array([p.pose.position.x for p in poses]), np.array([p.pose.position.y for p in poses]))
     for topic, name in [*command_topics.items(), *sensor_topics.items()]:  # aligned on the odometry stamps
         got = rows[topic]
         values = np.full(len(stamps), np.nan)
         s = np.array([st for st, _ in got], dtype=np.int64)
-        if len(s) and (np.diff(s) < 0).any():
-            raise InputError([(topic, "non-monotonic stamps: expected increasing stamps")], source)
         idx = np.searchsorted(stamps, s)
         ok = (idx < len(stamps)) & (stamps[np.minimum(idx, len(stamps) - 1)] == s)
         values[idx[ok]] = [got[j][1].data for j in np.flatnonzero(ok)]
@@ -199,26 +210,77 @@ def read_walk(bag: str | FsPath, namespace: str = "", odom_topic: str | None = N
     return walk
 
 
-def _check_file_order(path: FsPath, topic: str, source: str) -> None:
-    """The odometry's stamps in the order the messages were written (rosbags' reader
-    yields them sorted by stamp): read with ``mcap`` for MCAP files and MCAP storage."""
-    from mcap.reader import make_reader
+def _check_covariance(cov: np.ndarray, stamps: np.ndarray, topic: str, source: str) -> None:
+    """Each message's 6x6 pose covariance: finite, symmetric (to 1e-9 of its largest
+    entry), with a non-negative diagonal (variances)."""
+    finite = np.isfinite(cov).all(axis=(1, 2))
+    scale = np.maximum(np.abs(np.where(np.isfinite(cov), cov, 0.0)).max(axis=(1, 2)), 1e-300)
+    symmetric = np.abs(cov - cov.transpose(0, 2, 1)).max(axis=(1, 2)) <= 1e-9 * scale
+    diagonal = (np.diagonal(cov, axis1=1, axis2=2) >= 0).all(axis=1)
+    for ok, what in ((finite, "a non-finite pose covariance (NaN or infinity)"),
+                     (symmetric | ~finite, "an asymmetric pose covariance"),
+                     (diagonal | ~finite, "a negative variance on the pose covariance's diagonal")):
+        bad = np.flatnonzero(~ok)
+        if len(bad):
+            i = int(bad[0])
+            raise InputError([(topic, f"{what} at message {i} (stamp {stamps[i]} ns) and {len(bad) - 1} more: "
+                                      "expected a finite, symmetric covariance with non-negative variances")],
+                             source)
 
-    files = sorted(path.glob("*.mcap")) if path.is_dir() else [path]
+
+def _bag_files(path: FsPath, source: str) -> tuple[str, list[FsPath]]:
+    """The storage (``"mcap"`` or ``"sqlite3"``) and the files of a bag, as its
+    ``metadata.yaml`` lists them (one MCAP file: itself)."""
+    if not path.is_dir():
+        return "mcap", [path]
+    from ruamel.yaml import YAML  # (rosbags' own YAML reader)
+
+    meta_file = path / "metadata.yaml"
+    try:
+        info = YAML(typ="safe").load(meta_file.read_text(encoding="utf-8"))["rosbag2_bagfile_information"]
+        storage = str(info["storage_identifier"])
+        files = [path / FsPath(str(f)).name for f in info["relative_file_paths"]]
+    except Exception as exc:  # (rosbags' reader read it already: this is a corner case)
+        raise InputError([("", f"cannot read metadata.yaml: {type(exc).__name__}: {exc}")], str(meta_file)) from None
+    if storage not in ("mcap", "sqlite3"):
+        raise InputError([("storage_identifier", f"unknown storage {storage!r}: expected mcap or sqlite3")],
+                         str(meta_file))
+    return storage, files
+
+
+def _check_file_order(path: FsPath, topics: list[str], source: str) -> None:
+    """The stamps of ``topics`` in the order the messages were written (rosbags' reader
+    yields them sorted by stamp): from the files ``metadata.yaml`` lists, read with
+    ``mcap`` (MCAP storage) or ``sqlite3`` (the ``messages`` table by insertion id)."""
+    storage, files = _bag_files(path, source)
     for file in files:
+        times: dict[str, list[int]] = {t: [] for t in topics}
         try:
-            with open(file, "rb") as f:
-                times = [msg.log_time for _, _, msg in make_reader(f).iter_messages(topics=[topic],
-                                                                                     log_time_order=False)]
+            if storage == "mcap":
+                from mcap.reader import make_reader
+
+                with open(file, "rb") as f:
+                    for _, channel, msg in make_reader(f).iter_messages(topics=topics, log_time_order=False):
+                        times[channel.topic].append(msg.log_time)
+            else:
+                import sqlite3
+
+                with sqlite3.connect(f"file:{file}?mode=ro", uri=True) as db:
+                    query = ("SELECT topics.name, messages.timestamp FROM messages JOIN topics ON "
+                             "topics.id = messages.topic_id ORDER BY messages.id")
+                    for topic, stamp in db.execute(query):
+                        if topic in times:
+                            times[topic].append(int(stamp))
         except Exception as exc:
             raise InputError([("", f"cannot read the bag (truncated or damaged?): {type(exc).__name__}: {exc}")],
                              str(file)) from None
-        back = np.flatnonzero(np.diff(np.asarray(times, dtype=np.int64)) <= 0)
-        if len(back):
-            i = int(back[0])
-            raise InputError([(topic, f"non-monotonic stamps: message {i + 1} (written at {times[i + 1]} ns) does "
-                                      f"not follow message {i} ({times[i]} ns); expected strictly increasing stamps")],
-                             str(file))
+        for topic, got in times.items():
+            back = np.flatnonzero(np.diff(np.asarray(got, dtype=np.int64)) <= 0)
+            if len(back):
+                i = int(back[0])
+                raise InputError([(topic, f"non-monotonic stamps: message {i + 1} (written at {got[i + 1]} ns) does "
+                                          f"not follow message {i} ({got[i]} ns); expected strictly increasing "
+                                          "stamps")], str(file))
 
 
 def _check_plan(walk: Walk, path: Any, scenario_source: str | None) -> None:
@@ -241,6 +303,14 @@ def _periods(walk: Walk, dt: float) -> tuple[np.ndarray, np.ndarray]:
     return rel, np.append(gaps, gaps[-1] if len(gaps) else dt)
 
 
+def align_heading(walk: Walk, theta0: float) -> Walk:
+    """``walk`` with its (unwrapped) heading shifted by the multiple of 2 pi that brings its
+    first heading nearest ``theta0`` [rad] (the scenario's start heading): a quaternion
+    gives the principal value, the simulator's heading starts where the scenario put it."""
+    turns = np.round((theta0 - float(walk.theta[0])) / (2 * np.pi))
+    return dataclasses.replace(walk, theta=walk.theta + turns * 2 * np.pi) if turns else walk
+
+
 def replay(walk: Walk, scenario: Any) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
     """Step ``scenario.controller`` over ``walk``: the replay table (``(N,)`` columns,
     :data:`UNITS`) and the metrics."""
@@ -250,6 +320,7 @@ def replay(walk: Walk, scenario: Any) -> tuple[dict[str, np.ndarray], dict[str, 
     from ..sim.loop import monitor_errors
 
     controller, walker, settings, path = scenario.controller, scenario.walker, scenario.settings, scenario.path
+    walk = align_heading(walk, float(np.asarray(scenario.pose, dtype=float).reshape(-1)[2]))
     n = len(walk.x)
     t, periods = _periods(walk, settings.dt)
     names = (*controller.actuators, *controller.cues)
@@ -405,4 +476,4 @@ def write_replay(out: str | FsPath, table: dict[str, np.ndarray], metrics: dict[
     return files
 
 
-__all__ = ["UNITS", "Walk", "read_walk", "replay", "unit_of", "write_replay"]
+__all__ = ["UNITS", "Walk", "align_heading", "read_walk", "replay", "unit_of", "write_replay"]

@@ -4,9 +4,10 @@ the command-line wiring of :mod:`sharewalk.ros.replay`.
 :func:`add_arguments` imports nothing heavy (``sharewalk --help`` stays fast);
 :func:`run_command` replays the bag and returns the exit status: 0 done, 2 invalid input
 (a bag without odometry, with unknown message types, truncated, with non-monotonic
-stamps or without its planned path, a path other than the scenario's, a bad scenario or
-strategy: an :class:`~sharewalk.errors.InputError` naming the file and the topic or key,
-printed by the CLI; nothing is written), 1 internal error or interrupted.
+stamps, an invalid pose covariance or without its planned path, a path other than the
+scenario's, a walk re-planned during the run, a bad scenario or strategy: an
+:class:`~sharewalk.errors.InputError` naming the file and the topic or key, printed by
+the CLI; nothing is written), 1 internal error or interrupted.
 """
 
 from __future__ import annotations

@@ -175,7 +175,8 @@ def simulate_walkers(path: Path, walker: Walker, user: Any, controller: Controll
         landmarks at the true pose after the step). Users always see the truth. The log
         gets ``est.x``, ``est.y``, ``est.theta``, with a covariance ``est.sigma_xy``,
         ``est.sigma_theta`` and the position block ``est.P_xx``, ``est.P_xy``,
-        ``est.P_yy`` [m^2], and the estimator's own events (its ``events(state)`` of
+        ``est.P_yy`` [m^2], the rest of the pose covariance ``est.P_xtheta``, ``est.P_ytheta``
+        [m rad] and ``est.P_thetatheta`` [rad^2], and the estimator's own events (its ``events(state)`` of
         :class:`~sharewalk.contract.Estimator`): each walker's latest event since the
         previous logged row (the EKF: its landmark readings, ``est.reading`` 1 accepted,
         -1 rejected by the gate, 0 none, ``est.z_x``, ``est.z_y``, ``est.landmark``). The
@@ -438,6 +439,9 @@ def _simulate(path: Path, walker: Walker, user: Any, controller: Controller, pos
                     row["est.P_xx"] = obs_ctrl.covariance[:, 0, 0]
                     row["est.P_xy"] = obs_ctrl.covariance[:, 0, 1]
                     row["est.P_yy"] = obs_ctrl.covariance[:, 1, 1]
+                    row["est.P_xtheta"] = obs_ctrl.covariance[:, 0, 2]
+                    row["est.P_ytheta"] = obs_ctrl.covariance[:, 1, 2]
+                    row["est.P_thetatheta"] = obs_ctrl.covariance[:, 2, 2]
                 row.update(events)
             for w in sinks:
                 w.write(row)
