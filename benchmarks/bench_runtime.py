@@ -23,6 +23,10 @@ the statistics pool every period.
     the reference: ``io.read()``, ``controller.step``, ``io.write()`` in a bare loop,
     ``time.sleep`` to the next absolute deadline, nothing else.
 
+Then the command's check alone (per period, on the scenario's first command): the
+runtime's (rules precomputed per actuator, scalar compares) against a plain numpy
+reference doing the same checks with arrays, ``np.isin`` and ``bounds()`` per call.
+
 Per loop: the period's jitter ``|period - 7 ms|`` (median, p99, max), the wake-up latency
 after the deadline (median, p99, max), the work of a period (median: read to write) and
 the deadline misses (a period whose work ends after the next deadline). The machine is
@@ -66,7 +70,7 @@ def run_runtime(scenario, seconds: float) -> dict:
     end = time.monotonic() + seconds
     while time.monotonic() < end:
         io = SimulatedWalkerIO.from_scenario(scenario)
-        rt = Runtime(scenario.controller, io, scenario.path, RuntimeParams(period_s=scenario.settings.dt))
+        rt = Runtime(scenario.controller, io, scenario.path, RuntimeParams.for_scenario(scenario))
         report = rt.run(max(scenario.settings.dt, end - time.monotonic()))
         periods += rt.periods_s
         latencies += rt.latencies
@@ -124,7 +128,7 @@ def runtime_work(scenario, periods: int = 400) -> float:
 
     clock = SimClock()
     io = SimulatedWalkerIO.from_scenario(scenario, clock=clock)
-    rt = Runtime(scenario.controller, io, scenario.path, RuntimeParams(period_s=scenario.settings.dt), clock=clock,
+    rt = Runtime(scenario.controller, io, scenario.path, RuntimeParams.for_scenario(scenario), clock=clock,
                  sleep=clock.sleep)
     out = []
     for _ in range(periods):
@@ -135,6 +139,56 @@ def runtime_work(scenario, periods: int = 400) -> float:
             break
         clock.advance(scenario.settings.dt)
     return float(np.median(out))
+
+
+def _reference_check(params, actuators, command) -> None:
+    """The plain numpy reference of the command's check: per call, arrays for every
+    value, ``np.isin``/``np.any`` on them, the actuator's bound looked up with ``bounds()``."""
+    def finite(a):
+        arr = np.asarray(a, dtype=float)
+        if arr.size < 1 or not np.all(np.isfinite(arr)):
+            raise ValueError("not finite")
+        return arr
+    a = finite(command.authority)
+    if np.any(a < 0.0) or np.any(a > 1.0):
+        raise ValueError("authority")
+    if np.any(np.abs(finite(command.omega)) > params.max_omega):
+        raise ValueError("omega")
+    for name, value in command.actuators.items():
+        arr = finite(value)
+        if name not in actuators:
+            raise ValueError(name)
+        rule = params.bounds(name)
+        if rule is None:
+            continue
+        kind, lim = rule
+        if kind == "levels" and not np.all(np.isin(arr, lim)):
+            raise ValueError(name)
+        if kind == "abs" and np.any(np.abs(arr) > lim):
+            raise ValueError(name)
+        if kind == "range" and (np.any(arr < lim[0]) or np.any(arr > lim[1])):
+            raise ValueError(name)
+
+
+def check_cost(scenario, calls: int = 20_000) -> tuple[float, float]:
+    """Per call [s]: the runtime's command check (rules precomputed, scalar compares) and
+    the plain numpy reference, on the scenario's first command."""
+    from sharewalk.runtime import SimClock
+
+    clock = SimClock()
+    io = SimulatedWalkerIO.from_scenario(scenario, clock=clock)
+    rt = Runtime(scenario.controller, io, scenario.path, RuntimeParams.for_scenario(scenario), clock=clock,
+                 sleep=clock.sleep)
+    obs = io.read()
+    _, command = scenario.controller.step(scenario.controller.init(1, obs), obs, scenario.settings.dt)
+    out = []
+    for fn in (lambda: rt._check(command), lambda: _reference_check(rt.params, io.actuators, command)):
+        fn()
+        t0 = time.perf_counter()
+        for _ in range(calls):
+            fn()
+        out.append((time.perf_counter() - t0) / calls)
+    return out[0], out[1]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -164,8 +218,15 @@ def main(argv: list[str] | None = None) -> int:
                   f"{r['jitter_median_ms']:>8.3f}/{r['jitter_p99_ms']:.3f}/{r['jitter_max_ms']:.3f}"
                   f"{'':>1} {r['latency_median_ms']:>9.3f}/{r['latency_p99_ms']:.3f}/{r['latency_max_ms']:.3f} "
                   f"{r['work_median_ms']:>9.3f} {r['deadline_misses']:>7}", file=out, flush=True)
+    print(f"\n{'strategy':<20} {'command check [us/period]':>26} {'numpy reference [us]':>21} {'speed-up':>9}",
+          file=out)
+    checks = []
+    for name, file in SCENARIOS.items():
+        ours, ref = check_cost(load_scenario(file))
+        checks.append({"strategy": name, "check_us": ours * 1e6, "reference_us": ref * 1e6})
+        print(f"{name:<20} {ours * 1e6:>26.2f} {ref * 1e6:>21.2f} {ref / ours:>8.1f}x", file=out, flush=True)
     if args.json:
-        print(json.dumps({"seconds": seconds, "rows": rows}))
+        print(json.dumps({"seconds": seconds, "rows": rows, "checks": checks}))
     return 0
 
 

@@ -1,8 +1,15 @@
 """The runtime's loop and watchdog: the simulator's trajectory on a simulated clock, and
-every injected fault ending in a released walker within one period."""
+every injected fault ending in a released walker (issue 17): in the fault's period for a
+read that raises, is non-finite or late, a bad command or a failed write; at the next
+read for a dropped write; within one period of the limit for a stale or frozen read
+(those are faults only once they last stale_limit_s or frozen_limit_s); and, from the
+watchdog thread, within its poll of read_timeout_s for a read that never returns."""
 
 import dataclasses
+import os
+import signal
 import threading
+import time
 
 import numpy as np
 import pytest
@@ -173,18 +180,24 @@ def test_dropped_write_is_seen_at_the_next_read(demo):
     assert rt.fault == "dropped writes: the walker confirmed 5 of 6 commands"
 
 
-def test_frozen_clock_releases_at_the_stale_limit(demo):
+def test_frozen_clock_releases_within_one_period_of_the_stale_limit(demo):
     """The read repeats itself (clock too) from read 5: the IO's clock last advanced at
-    read 4; the release comes at the first read past stale_limit_s (21 ms = 3 periods)."""
+    read 4 (t = 28 ms); the release comes at the first read past stale_limit_s (21 ms =
+    3 periods): read 8, 4 periods after the fault, 1 period past the limit."""
     rt, inner, ticks = faulty_step(demo, "frozen", at=5)
-    assert rt.fault.startswith("stale read: the IO's clock stayed at 0.028 s")
+    assert rt.fault.startswith("stale read: the IO's clock stayed at 0.028 s for 28.0 ms")
     assert len(ticks) == 9 and inner.released  # reads 5-7 within 21 ms, read 8 past it
+    dt, limit = demo.settings.dt, rt.params.stale_limit_s
+    stale_for = (len(ticks) - 5) * dt  # since read 4, the last that advanced
+    assert limit < stale_for <= limit + dt + 1e-12
 
 
-def test_frozen_values_with_a_running_clock_release(demo):
+def test_frozen_values_with_a_running_clock_release_within_one_period_of_the_limit(demo):
     rt, inner, ticks = faulty_step(demo, "frozen", at=5, freeze_clock=False)
     assert rt.fault.startswith("frozen read: every value unchanged for 56.0 ms")
     assert len(ticks) == 5 + 8 + 1 - 1 and inner.released  # 8 periods = 56 ms > 50 ms
+    dt, limit = demo.settings.dt, rt.params.frozen_limit_s
+    assert limit < 8 * dt <= limit + dt
 
 
 def test_a_still_walker_is_not_frozen(demo):
@@ -352,23 +365,6 @@ def test_the_ios_are_walker_ios(demo):
     assert io.vehicle == "braked" and io.actuators == ("brake", "bracelet")
 
 
-def test_runtime_set_path_restarts_the_strategy_on_the_new_path(demo, passivity):
-    """A new destination (the tablet's): the strategy built for the new path by the
-    scenario's controller_for takes over from the next period, the walker kept."""
-    clock, io = simulated(demo)
-    rt = runtime(demo, io, clock)
-    for _ in range(20):
-        rt.step()
-        clock.advance(demo.settings.dt)
-    new_path = passivity.path
-    io.set_path(new_path)
-    rt.set_path(new_path, demo.controller_for(new_path))
-    tick = rt.step()
-    assert not rt.released and rt.path is new_path
-    proj = new_path.project(np.array([tick.x]), np.array([tick.y]))
-    assert tick.l_y_m == pytest.approx(float(proj.l_y[0]), abs=1e-6)
-
-
 def test_realtime_late_read_releases_in_that_period(demo):
     """In wall-clock time: read 10 comes 30 ms late (> read_timeout_s, 21 ms); the tenth
     period releases the walker, the report names it."""
@@ -377,3 +373,269 @@ def test_realtime_late_read_releases_in_that_period(demo):
     report = rt.run(1.0)
     assert report.fault.startswith("late read: ") and report.periods == 11 and io.io.released
     assert report.released and report.reason == report.fault
+
+
+# ---------------------------------------------------------------- the watchdog thread (issue 17 review, item 1)
+class Blocking:
+    """A sleep for FaultyWalkerIO("late"): blocks up to its time, until ``unblock`` is set;
+    records when the block began."""
+
+    def __init__(self):
+        self.unblock, self.began = threading.Event(), []
+
+    def __call__(self, seconds):
+        self.began.append(time.monotonic())
+        self.unblock.wait(seconds)
+
+
+class ReleaseClock(SimulatedWalkerIO):
+    """A simulated walker that records when it was released (wall clock)."""
+
+    def release(self):
+        self.released_at = getattr(self, "released_at", time.monotonic())
+        super().release()
+
+
+def blocking_run(demo, block_s=2.0, at=5):
+    sleep = Blocking()
+    inner = ReleaseClock.from_scenario(demo)
+    io = FaultyWalkerIO(inner, "late", at=at, count=1, late_s=block_s, sleep=sleep)
+    return Runtime(demo.controller, io, demo.path, RuntimeParams.for_scenario(demo)), io, inner, sleep
+
+
+def wait_until(predicate, timeout):
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.002)
+    return predicate()
+
+
+def test_a_read_that_hangs_is_released_by_the_watchdog_thread(demo):
+    """Read 5 blocks (2 s): the watchdog thread releases the walker once it has lasted
+    read_timeout_s (21 ms), within its poll; the hung period's command is never written."""
+    rt, io, inner, sleep = blocking_run(demo)
+    reports = []
+    loop = threading.Thread(target=lambda: reports.append(rt.run(5.0)))
+    loop.start()
+    try:
+        assert wait_until(lambda: sleep.began and getattr(inner, "released_at", None), 1.0)
+        after = inner.released_at - sleep.began[0]
+        assert rt.params.read_timeout_s < after < rt.params.read_timeout_s + demo.settings.dt + 0.03, after
+        writes = io.forwarded
+    finally:
+        sleep.unblock.set()
+        loop.join(5.0)
+    assert reports[0].fault.startswith("late read: no answer after") and "watchdog thread" in reports[0].fault
+    assert io.forwarded == writes == 5  # reads 0-4 wrote; the late read's period wrote nothing
+
+
+def test_a_signal_during_a_hung_read_releases_at_once_and_is_the_reason(demo):
+    """In the main thread: SIGINT while read 5 blocks releases the walker at once (the
+    watchdog thread hears it through the wakeup fd), and the report names the signal."""
+    rt, io, inner, sleep = blocking_run(demo, at=2)
+    rt.params = RuntimeParams.for_scenario(demo, read_timeout_s=5.0)  # only the signal may release
+    sent = []
+
+    def interrupt():
+        assert wait_until(lambda: sleep.began, 2.0)
+        time.sleep(0.05)
+        sent.append(time.monotonic())
+        os.kill(os.getpid(), signal.SIGINT)
+        wait_until(lambda: getattr(inner, "released_at", None), 1.0)
+        sleep.unblock.set()
+
+    helper = threading.Thread(target=interrupt)
+    helper.start()
+    try:
+        report = rt.run(5.0)
+    finally:
+        sleep.unblock.set()
+        helper.join(5.0)
+    assert report.reason == "signal SIGINT" and report.fault is None and report.released
+    assert 0.0 <= inner.released_at - sent[0] < 0.03
+    assert io.forwarded == 2
+
+
+def test_a_second_signal_raises_keyboard_interrupt(demo):
+    rt, io, inner, sleep = blocking_run(demo, at=2)
+    rt.params = RuntimeParams.for_scenario(demo, read_timeout_s=5.0)
+
+    def interrupt():
+        assert wait_until(lambda: sleep.began, 2.0)
+        os.kill(os.getpid(), signal.SIGTERM)
+        wait_until(lambda: getattr(inner, "released_at", None), 1.0)
+        os.kill(os.getpid(), signal.SIGINT)
+
+    helper = threading.Thread(target=interrupt)
+    helper.start()
+    try:
+        with pytest.raises(KeyboardInterrupt):
+            rt.run(5.0)
+    finally:
+        sleep.unblock.set()
+        helper.join(5.0)
+    assert rt.released and rt.reason == "signal SIGTERM" and inner.released and io.forwarded == 2
+    assert signal.getsignal(signal.SIGINT) is signal.default_int_handler  # handlers restored
+
+
+def test_a_stop_during_the_wait_writes_nothing_more(demo):
+    """The stop event set while the loop waits for the next deadline: that period is not
+    run (no further command is written)."""
+    clock = SimClock()
+    io = SimulatedWalkerIO.from_scenario(demo, clock=clock)
+    stop = threading.Event()
+
+    def sleep(dt):
+        clock.sleep(dt)
+        if rt._k == 3:  # while waiting for period 3, after three periods
+            stop.set()
+    rt = Runtime(demo.controller, io, demo.path, RuntimeParams.for_scenario(demo), clock=clock, sleep=sleep)
+    report = rt.run(5.0, stop=stop)
+    assert report.reason == "stopped" and io.writes == 3 and report.periods == 3
+
+
+def test_a_release_from_another_thread_waits_for_the_plant_step(demo):
+    """SimulatedWalkerIO.release from another thread during a plant step (between the
+    actuation delay queue's length check and its pop): it waits for the step, which
+    then ends without an error (an IndexError if release cleared the queue mid-step)."""
+    from collections import deque
+
+    clock, io = simulated(demo)
+    in_step = threading.Event()
+
+    class SlowQueue(deque):
+        def popleft(self):
+            in_step.set()
+            time.sleep(0.05)  # after the length check: the window a release from another thread would hit
+            return super().popleft()
+
+    io.read()  # (the plant's clock starts at its first read)
+    io._delay = SlowQueue([io.passive] * io.delay_steps)  # full: this step pops one
+    clock.advance(demo.settings.dt)
+    errors = []
+
+    def read():
+        try:
+            io.read()
+        except Exception as exc:
+            errors.append(exc)
+    reader = threading.Thread(target=read)
+    reader.start()
+    assert in_step.wait(2.0)
+    io.release()
+    reader.join(2.0)
+    assert errors == [] and io.released and len(io._delay) == 0
+
+
+# ---------------------------------------------------------------- review items 2, 6, 7, 13
+def test_params_follow_the_scenarios_period(demo):
+    slow = demo.replace(settings=dataclasses.replace(demo.settings, dt=0.02))
+    p = RuntimeParams.for_scenario(slow)
+    assert p.period_s == 0.02 and p.goal_tolerance == demo.settings.goal_tolerance
+    assert RuntimeParams.for_scenario(slow, max_consecutive_misses=3).max_consecutive_misses == 3
+    report, ticks, _ = drive_scenario(short(slow, 0.2))
+    assert report.period_s == 0.02 and len(ticks) == 10
+
+
+class PlainIO:
+    """A walker IO with nothing simulated (no time scale, no person, no pose)."""
+
+    vehicle, actuators, has_steering_column = "braked", ("brake", "bracelet"), False
+
+    def __init__(self, inner):
+        self.inner = inner
+
+    def read(self):
+        return self.inner.read()
+
+    def write(self, command):
+        self.inner.write(command)
+
+    def acknowledged(self):
+        return None
+
+    def release(self):
+        self.inner.release()
+
+    def close(self):
+        pass
+
+
+def test_faulty_io_offers_only_what_the_inner_io_offers(demo):
+    from sharewalk.runtime import SimulatedPerson, SimulatedTime
+
+    plain = FaultyWalkerIO(PlainIO(SimulatedWalkerIO.from_scenario(demo)), "nan", at=1000)
+    assert not isinstance(plain, SimulatedTime) and not isinstance(plain, SimulatedPerson)
+    assert not hasattr(plain, "set_path")
+    with pytest.raises(AttributeError):
+        plain.pose  # noqa: B018
+    rt = Runtime(demo.controller, plain, demo.path, RuntimeParams.for_scenario(demo))
+    report = rt.run(0.05)  # a real walker's IO wrapped: runs (set_time_scale is not called)
+    assert report.reason == "duration" and report.periods == 8
+    clock, io = simulated(demo)
+    sim = FaultyWalkerIO(io, "nan", at=1000)
+    assert isinstance(sim, SimulatedTime) and isinstance(sim, SimulatedPerson) and isinstance(sim, FaultyWalkerIO)
+    assert sim.pose == io.pose and sim.has_steering_column is False
+    sim.set_time_scale(2.0)
+    assert io.time_scale == 2.0
+
+
+def test_frozen_from_the_first_read_counts_only_what_it_injects(demo):
+    clock, io = simulated(demo)
+    faulty = FaultyWalkerIO(io, "frozen", at=0, count=2)
+    first = faulty.read()
+    assert faulty.injected == 0  # nothing to repeat yet: a good read
+    clock.advance(demo.settings.dt)
+    assert faulty.read() is first and faulty.injected == 1
+    faulty.read()
+    clock.advance(demo.settings.dt)
+    assert faulty.injected == 2 and faulty.read() is not first
+
+
+def test_timing_records_are_bounded():
+    from sharewalk.runtime.core import Samples
+
+    s = Samples(size=4)
+    for v in [5.0, 1.0, 2.0, 3.0, 4.0, 0.5]:
+        s.append(v)
+    assert len(s) == 4 and s.count == 6 and list(s) == [2.0, 3.0, 4.0, 0.5]
+    assert s.max == 5.0 and s.min == 0.5  # over the whole run
+
+
+def test_report_maxima_cover_the_whole_run(demo, monkeypatch):
+    import sharewalk.runtime.core as core
+
+    monkeypatch.setattr(core, "STATS_WINDOW", 8)
+    clock, io = simulated(demo)
+    rt = runtime(demo, io, clock)
+    assert rt.periods_s._a.size == 8
+    rt.latencies.append(0.004)  # an early late wake-up, then ten on time
+    for _ in range(10):
+        rt.latencies.append(0.0)
+    report = rt.report()
+    assert report.latency_max_s == 0.004 and report.latency_p99_s == 0.0
+
+
+@pytest.mark.parametrize("change, words", [
+    ({"steer_current_limit": 20.0}, "steer_current_limit = 20 outside [0, 10]"),
+    ({"steer_current_limit": -0.5}, "steer_current_limit = -0.5 outside [0, 10]"),
+    ({"steer_rate": -100.0}, "|steer_rate| = 100 > 50"),
+    ({"steer_mode": 0.5}, "steer_mode = 0.5, expected one of [0.0, 1.0]"),
+    ({"steer_torque": [1.0, 2.0]}, "actuator steer_torque is not one number"),
+])
+def test_the_precomputed_command_rules(stiffness, change, words):
+    """Each actuator's bound (ACTUATOR_BOUNDS, RuntimeParams' limits) checked on scalars."""
+    clock, io = simulated(stiffness)
+    rt = runtime(stiffness, io, clock)
+    ok = {"steer_mode": 1.0, "steer_rate": 1.0, "steer_torque": 0.5, "steer_current_limit": 2.0, "bracelet": 0.0}
+    good = Command(authority=np.ones(1), omega=np.zeros(1), actuators={k: np.full(1, v) for k, v in ok.items()})
+    rt._check(good)
+    bad = dataclasses.replace(good, actuators={**good.actuators, **{k: np.atleast_1d(np.asarray(v, dtype=float))
+                                                                   for k, v in change.items()}})
+    from sharewalk.runtime.core import _Stop
+
+    with pytest.raises(_Stop):
+        rt._check(bad)
+    assert words in rt.fault and io.released

@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 from runtime_serial_device import DeviceEmulator
 
+from sharewalk.contract import Command
 from sharewalk.runtime import Runtime, RuntimeParams, SerialParams, SerialWalkerIO
 from sharewalk.runtime.serial import format_command, parse_fields
 from sharewalk.sim.scenario import load_scenario
@@ -105,3 +106,83 @@ def test_device_faults_release_the_walker(braked, mode, timeout, words):
     finally:
         io.close()
         dev.stop()
+
+
+class FakePort:
+    """A serial.Serial-like port answering each request with the next of ``answers``
+    (``{n}`` is the request number); records what was written."""
+
+    def __init__(self, answers, block=None):
+        self.answers, self.written, self.block = list(answers), [], block
+        self.requests = 0
+
+    def write(self, data):
+        self.written.append(data)
+        if data.startswith(b"R "):
+            self.requests = int(data.split()[1])
+        return len(data)
+
+    def flush(self):  # (tcdrain: waits for the whole transmission, unbounded)
+        raise AssertionError("flush() must not be called")
+
+    def read_until(self, end):
+        if self.block is not None:
+            self.block.wait(2.0)
+        if not self.answers:
+            return b""
+        return self.answers.pop(0).format(n=self.requests).encode("ascii") + b"\n"
+
+    def reset_input_buffer(self):
+        pass
+
+    def close(self):
+        pass
+
+
+@pytest.mark.parametrize("ack, words", [("nan", "ack= is not an integer"), ("inf", "ack= is not an integer"),
+                                        ("1.5", "ack= is not an integer"), ("x", "ack= is not an integer")])
+def test_a_malformed_sequence_number_is_a_walker_fault(ack, words):
+    from sharewalk.runtime import WalkerFault
+
+    io = SerialWalkerIO(FakePort([f"S r={{n}} t=0.1 ack={ack} enc_r=0 enc_l=0"]), vehicle="braked")
+    with pytest.raises(WalkerFault, match=words):
+        io.read()
+
+
+def test_commands_are_not_flushed_and_the_default_link_fits_the_period():
+    """A write is bounded by write_timeout_s (no flush, which waits unbounded for the
+    transmission); at the default speed a period's request, ~80-byte state line and
+    command take under half the 7 ms period (§3.2), which 115200 bit/s cannot do."""
+    port = FakePort(["S r={n} t=0.1 ack=0 enc_r=0 enc_l=0"])
+    io = SerialWalkerIO(port, vehicle="front_steering")
+    cmd = Command(authority=np.full(1, 0.123456789), omega=np.full(1, -0.123456789), actuators={
+        "steer_mode": np.ones(1), "steer_rate": np.full(1, 1.23456789), "steer_torque": np.full(1, 0.5),
+        "steer_current_limit": np.full(1, 2.5), "bracelet": np.ones(1)})
+    io.write(cmd)  # FakePort.flush would raise
+    state = b"S r=123456 t=1234.567 ack=123456 enc_r=-1234567 enc_l=-1234567 phi=-0.123456 phi_rate=-1.234567\n"
+    per_period = len(b"R 123456\n") + len(state) + len(port.written[-1])
+    baud = SerialParams().baudrate
+    assert 10 * per_period / baud < 0.0035
+    assert 10 * per_period / 115200 > 0.007
+
+
+def test_a_release_from_another_thread_waits_for_the_exchange_in_progress():
+    """The runtime's watchdog releasing while the loop thread waits for an answer: the
+    X line goes out after the read's answer, never in the middle of the exchange."""
+    import threading
+    import time
+
+    block = threading.Event()
+    port = FakePort(["S r={n} t=0.1 ack=0 enc_r=0 enc_l=0", "K"], block=block)
+    io = SerialWalkerIO(port, vehicle="braked", params=SerialParams(answer_timeout_s=2.0))
+    reader = threading.Thread(target=io.read)
+    reader.start()
+    time.sleep(0.05)
+    releaser = threading.Thread(target=io.release)
+    releaser.start()
+    time.sleep(0.05)
+    assert port.written == [b"R 1\n"]  # the release waits
+    block.set()
+    reader.join(2.0)
+    releaser.join(2.0)
+    assert port.written == [b"R 1\n", b"X\n"]

@@ -156,9 +156,11 @@ def test_a_token_is_needed_on_every_request_when_set(session, test_client_class)
         assert c.post("/api/command", content=b'{"type":"ping"}',
                       headers={"content-type": "application/json"}).status_code == 401
         for url in ("ws://10.0.0.7:8765/ws", "ws://10.0.0.7:8765/ws?token=nope"):
-            with pytest.raises(WebSocketDisconnect) as refused, c.websocket_connect(url):
-                pass
-            assert refused.value.code == 1008
+            # accepted, then closed with 1008 and the reason (a browser sees 1006 for a
+            # refused handshake: the page could not tell a wrong token from a server down)
+            with pytest.raises(WebSocketDisconnect) as refused, c.websocket_connect(url) as ws:
+                ws.receive_json()
+            assert refused.value.code == 1008 and "token" in refused.value.reason
         with c.websocket_connect(f"ws://10.0.0.7:8765/ws?token={TOKEN}") as ws:
             assert ws.receive_json()["type"] == "hello"
 
@@ -166,8 +168,11 @@ def test_a_token_is_needed_on_every_request_when_set(session, test_client_class)
 def test_without_a_token_only_loopback_hosts_and_same_origin_pages(client, session, test_client_class):
     with test_client_class(create_app(session), base_url="http://walker.example.com") as c:
         assert c.get("/").status_code == 403  # a DNS-rebinding page cannot read it
-    with pytest.raises(WebSocketDisconnect), client.websocket_connect(WS, headers={"origin": "http://evil.example"}):
-        pass
+    for origin in ("http://evil.example", "http://[x", "http://127.0.0.1.evil.example"):
+        with pytest.raises(WebSocketDisconnect) as refused, client.websocket_connect(
+                WS, headers={"origin": origin}) as ws:
+            ws.receive_json()
+        assert refused.value.code == 1008 and "another site" in refused.value.reason
     with client.websocket_connect(WS, headers={"origin": "http://127.0.0.1"}) as ws:
         assert ws.receive_json()["type"] == "hello"
     reply = client.post("/api/command", content=b'{"type": "stop"}',
@@ -189,3 +194,97 @@ def test_no_hover_only_controls():
     css = static_table()["style.css"][0].decode("utf-8")
     assert ":hover" not in css  # every state a finger can reach: :active, aria-pressed, focus
     assert "@media (orientation: portrait)" in css
+
+
+# ---------------------------------------------------------------- review of issue 19
+@pytest.mark.parametrize("host", ["[::1", "[zz]:80", "[x"])
+def test_a_malformed_host_is_refused_not_an_error(client, host):
+    reply = client.get("/api/state", headers={"host": host})
+    assert reply.status_code == 403 and "loopback" in reply.text
+
+
+@pytest.mark.parametrize("origin", ["http://[x", "http://[zz]:80", "null"])
+def test_a_malformed_origin_is_refused_not_an_error(client, origin):
+    reply = client.post("/api/command", content=b'{"type": "ping"}',
+                        headers={"content-type": "application/json", "origin": origin})
+    assert reply.status_code == 403 and reply.json()["type"] == "error"
+
+
+@pytest.mark.parametrize("host", ["127.0.0.2:8765", "127.9.9.9", "[::1]:8765", "localhost:1"])
+def test_every_loopback_host_is_served(session, test_client_class, host):
+    """`sharewalk serve --host 127.0.0.2` (accepted as loopback) answers its own address."""
+    with test_client_class(create_app(session), base_url=f"http://{host}") as c:
+        assert c.get("/api/state").status_code == 200
+
+
+def test_stop_over_http_with_the_token_header(session, test_client_class):
+    """The page's Stop when its WebSocket is down: POST /api/command with the token in
+    X-Sharewalk-Token (app.js `stop`), answered with the stop's ack."""
+    js = static_table()["app.js"][0].decode("utf-8")
+    assert 'fetch("/api/command"' in js and '"X-Sharewalk-Token"' in js
+    app = create_app(session, token=TOKEN)
+    with test_client_class(app, base_url="http://10.0.0.7:8765") as c:
+        reply = c.post("/api/command", content=b'{"type": "stop"}',
+                       headers={"content-type": "application/json", "X-Sharewalk-Token": TOKEN,
+                                "origin": "http://10.0.0.7:8765"})
+        assert reply.status_code == 200 and reply.json()["command"] == "stop" and reply.json()["ok"]
+    assert session.guidance.io.released
+
+
+@pytest.mark.slow
+def test_a_stop_is_answered_while_a_go_is_still_planning(session, test_client_class, monkeypatch):
+    """On one WebSocket, Go then Stop: the Stop is handled at once (its own task), its
+    ack first, and the Go that was planning does not start its run."""
+    import time
+
+    real = session.plan_turn
+
+    def slow(place):
+        time.sleep(0.6)
+        return real(place)
+    monkeypatch.setattr(session, "plan_turn", slow)
+    with test_client_class(create_app(session), base_url=BASE) as c, c.websocket_connect(WS) as ws:
+        assert ws.receive_json()["type"] == "hello"
+        ws.send_json({"type": "go", "place": "corner_ne"})
+        time.sleep(0.1)
+        began = time.monotonic()
+        ws.send_json({"type": "stop"})
+        stop, _ = receive_until(ws, lambda m: m["type"] == "ack")
+        took = time.monotonic() - began
+        go, _ = receive_until(ws, lambda m: m["type"] == "ack")
+    assert stop["command"] == "stop" and took < 0.45
+    assert go["command"] == "go" and not go["ok"] and session.guidance.io.released
+
+
+def test_a_page_gone_during_the_handshake_is_no_error(session, caplog):
+    """The page drops before its hello is sent: the connection ends quietly."""
+    import asyncio
+    import logging
+
+    app = create_app(session)
+    messages = [{"type": "websocket.connect"}]
+
+    async def receive():
+        return messages.pop(0) if messages else {"type": "websocket.disconnect", "code": 1001}
+
+    async def send(message):
+        if message["type"] == "websocket.send":
+            raise OSError("the page went away")
+
+    scope = {"type": "websocket", "path": "/ws", "raw_path": b"/ws", "query_string": b"", "root_path": "",
+             "headers": [(b"host", b"127.0.0.1")], "scheme": "ws", "server": ("127.0.0.1", 80),
+             "client": ("127.0.0.1", 5000), "subprotocols": [], "state": {}}
+    with caplog.at_level(logging.ERROR):
+        asyncio.run(app(scope, receive, send))
+    assert not [r for r in caplog.records if r.levelno >= logging.ERROR]
+
+
+def test_the_size_limit_counts_utf8_bytes():
+    from sharewalk.tablet.messages import MAX_MESSAGE_BYTES, MessageError, parse_message
+
+    raw = '{"type": "go", "place": "' + "\u00e9" * 2100 + '"}'  # 2127 characters, 4227 bytes
+    assert len(raw) < MAX_MESSAGE_BYTES < len(raw.encode("utf-8"))
+    with pytest.raises(MessageError, match="message of 4227 bytes: expected at most 4096"):
+        parse_message(raw)
+    with pytest.raises(MessageError, match="at least 5000 bytes"):
+        parse_message("x" * 5000)

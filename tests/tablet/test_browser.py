@@ -166,6 +166,7 @@ def test_tap_a_destination_and_the_walker_takes_you_there(server, browser):
     browser.get(server.url())
     assert _wait(lambda: browser.execute_script("return document.body.dataset.phase") in ("idle", "stopped",
                                                                                              "arrived"), 20)
+    assert browser.execute_script("return document.body.dataset.connected") == "true"
     walker = browser.find_element(By.ID, "walker")
     start = (float(walker.get_attribute("data-x")), float(walker.get_attribute("data-y")))
     button = browser.find_element(By.CSS_SELECTOR, 'button.place[data-place="corner_ne"]')
@@ -193,6 +194,10 @@ def test_tap_a_destination_and_the_walker_takes_you_there(server, browser):
     lat = sorted(stats["lat"])
     print(f"\npage: {stats['states']} states, latency median {1000 * lat[len(lat) // 2]:.1f} ms, "
           f"max {1000 * lat[-1]:.1f} ms; screenshot {shot}")
+    # the connection gone silent (the page's clock 60 s on: no message for longer than
+    # STALE_MS): Stop falls back to POST /api/command, and the walker is released
+    browser.execute_script("const now = Date.now; Date.now = () => now() + 60000;")
     tap(browser, browser.find_element(By.ID, "stop"))
+    assert _wait(lambda: browser.execute_script("return window.sharewalk.stopPosts") == 1, 5)
     assert _wait(lambda: announce.text.startswith(("Stopped", "The walker is released")), 10), announce.text
     assert server.session.guidance.io.released

@@ -57,7 +57,10 @@ def test_loopback_addresses():
 
 
 @pytest.mark.slow
-def test_serve_runs_until_ctrl_c(tmp_path):
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_serve_runs_until_ctrl_c_or_sigterm_and_releases_the_walker(tmp_path, sig):
+    """Guiding, then SIGINT or SIGTERM (a supervisor's stop; uvicorn in its thread
+    installs no handler): the server stops cleanly and releases the walker, exit 0."""
     import httpx
 
     exe = FsPath(sys.executable).with_name("sharewalk")
@@ -77,9 +80,10 @@ def test_serve_runs_until_ctrl_c(tmp_path):
         go = httpx.post(url + "api/command", json={"type": "go", "place": "restrooms"}, timeout=10).json()
         assert go["ok"], go
         time.sleep(0.5)
-        proc.send_signal(signal.SIGINT)
-        _, err = proc.communicate(timeout=15)
+        proc.send_signal(sig)
+        out, err = proc.communicate(timeout=15)
         assert proc.returncode == 0, err
+        assert "stopped: the walker is released" in out, (out, err)
     finally:
         if proc.poll() is None:
             proc.kill()

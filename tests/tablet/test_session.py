@@ -134,3 +134,73 @@ def test_ticks_become_state_and_events_without_blocking():
     assert state["counts"] == {"brake": 1, "bracelet": 1, "authority": 2, "motor": 0}
     assert session.events_since(session.last_seq) == []
     session.close()
+
+
+# ---------------------------------------------------------------- review of issue 19
+def test_the_walker_runs_at_the_scenarios_period(tmp_path):
+    """The runtime's period is the scenario's dt (here 20 ms), as `sharewalk drive`'s."""
+    import dataclasses
+    import threading
+
+    from sharewalk.tablet.session import RuntimeGuidance
+
+    map_data, sc = open_page(None, None)
+    sc = sc.replace(settings=dataclasses.replace(sc.settings, dt=0.02))
+    guidance = RuntimeGuidance(sc)
+    assert guidance.params.period_s == 0.02
+    stop, ticks = threading.Event(), []
+
+    def on_tick(tick):
+        ticks.append(tick)
+        if len(ticks) == 3:
+            stop.set()
+    report = guidance.guide(sc.path, sc.controller, stop, on_tick, 4.0)
+    assert report.period_s == 0.02 and report.reason == "stopped"
+    assert ticks[1].t_s - ticks[0].t_s == pytest.approx(0.02)
+
+
+def test_stop_releases_at_once_while_a_go_is_planning():
+    """Stop pressed while a Go plans (the command lock held): the walker is released at
+    once, the stop is answered without waiting, and that Go does not start its run."""
+    import threading
+    import time
+
+    session = make_session()
+    real, planning = session.plan_turn, threading.Event()
+
+    def slow(place):
+        planning.set()
+        time.sleep(0.25)
+        return real(place)
+    session.plan_turn = slow
+    results = []
+    go = threading.Thread(target=lambda: results.append(session.go("corner_ne")))
+    go.start()
+    assert planning.wait(5.0)
+    began = time.monotonic()
+    reply = session.stop()
+    took = time.monotonic() - began
+    go.join(5.0)
+    assert reply["ok"] and took < 0.15 and session.guidance.io.released
+    assert not results[0]["ok"] and session._run is None and session.snapshot()[1]["phase"] == "stopped"
+    session.close()
+
+
+def test_a_release_during_a_run_goes_through_its_runtime():
+    """guidance.release while the runtime runs (a stop, a join that timed out): the
+    runtime is marked released, so its period in progress writes nothing more."""
+    import threading
+
+    from sharewalk.tablet.session import RuntimeGuidance
+
+    map_data, sc = open_page(None, None)
+    guidance = RuntimeGuidance(sc)
+    stop, seen = threading.Event(), []
+
+    def on_tick(tick):
+        seen.append(guidance.current)
+        if len(seen) == 5:
+            guidance.release("test")
+    report = guidance.guide(sc.path, sc.controller, stop, on_tick, 4.0)
+    assert report.reason == "test" and report.fault is None and seen[0].released
+    assert guidance.current is None and guidance.io.writes == 5

@@ -20,18 +20,37 @@ One period of :meth:`Runtime.step` is, in this order:
    next read.
 
 Any failure releases the walker (``io.release()``: authority 0, brakes released, motors
-passive, bracelets off) in the same period and ends the run with the reason; nothing
-raised by the IO, the controller or ``on_tick`` escapes the loop with the actuators
-engaged. :meth:`Runtime.run` paces the periods to absolute deadlines (a sleep to just
-before the deadline, then a short spin), measures the period jitter and the deadline
-misses (a period whose work ends after the next deadline), and releases after
-``max_consecutive_misses`` misses in a row.
+passive, bracelets off) and ends the run with the reason; nothing raised by the IO, the
+controller or ``on_tick`` escapes the loop with the actuators engaged. When the release
+comes (the guarantee the tests check):
+
+* in the period of the fault: a read that raises, returns a non-finite value or comes
+  back later than ``read_timeout_s``; a bad command; a write that raises;
+* at the next read: a dropped write (the walker's confirmation is one read behind);
+* for a stale clock or frozen values, which are faults only once they have lasted
+  ``stale_limit_s`` or ``frozen_limit_s``: in the first period past that limit, so within
+  one period *of the limit* (e.g. 4 periods after the clock stops, at 7 ms and 21 ms);
+* a read, controller step, write or ``on_tick`` that does not return at all: during
+  :meth:`Runtime.run`, a watchdog thread releases the walker once the read has taken
+  ``read_timeout_s`` (the rest of the period's work ``work_timeout_s``), within one of its
+  polls (at most 5 ms) of that limit, and the stuck period's command is never written;
+  on a simulated clock (``sleep`` not :func:`time.sleep`) this thread watches only the
+  signals.
+
+:meth:`Runtime.run` paces the periods to absolute deadlines (a sleep to just before the
+deadline, then a short spin), measures the period jitter and the deadline misses (a
+period whose work ends after the next deadline), and releases after
+``max_consecutive_misses`` misses in a row. SIGINT and SIGTERM (handled when it runs in
+the main thread) release the walker from the watchdog thread at once, even while the
+loop is stuck in the IO; a second one raises :class:`KeyboardInterrupt` in the main thread.
 """
 
 from __future__ import annotations
 
 import math
+import select
 import signal
+import socket
 import threading
 import time
 from collections.abc import Callable, Mapping
@@ -129,6 +148,10 @@ class RuntimeParams:
                                         doc="deadline misses in a row that release the walker", ge=1, le=100_000)
     read_timeout_s: float = param(0.021, unit="s", symbol="", source="chosen: three 7 ms periods",
                                   doc="a read that takes longer is a fault (late data)", gt=0.0, le=60.0)
+    work_timeout_s: float = param(0.07, unit="s", symbol="", source="chosen: max_consecutive_misses periods "
+                                  "(70 ms at 7 ms)", doc="a controller step, write or on_tick still running after "
+                                  "this long (from the period's start) is stuck: the watchdog thread releases",
+                                  gt=0.0, le=60.0)
     stale_limit_s: float = param(0.021, unit="s", symbol="", source="chosen: three 7 ms periods",
                                  doc="longest time the IO's clock may stand still (or go back)", gt=0.0, le=60.0)
     frozen_limit_s: float = param(0.05, unit="s", symbol="", source="chosen: about seven 7 ms periods",
@@ -156,6 +179,14 @@ class RuntimeParams:
 
     def __post_init__(self) -> None:
         validate(self)
+
+    @classmethod
+    def for_scenario(cls, scenario: Any, **overrides: Any) -> RuntimeParams:
+        """The parameters of a scenario's run: its control period (``[sim] dt_s``) and
+        arrival tolerance (``[sim] goal_tolerance_m``), the other defaults, ``overrides``
+        on top (``sharewalk drive`` and the tablet page both start from here)."""
+        st = scenario.settings
+        return cls(**{"period_s": float(st.dt), "goal_tolerance": float(st.goal_tolerance), **overrides})
 
     def bounds(self, name: str) -> tuple[str, Any] | None:
         """How the actuator command ``name`` is checked, or ``None`` (finite only)."""
@@ -191,7 +222,8 @@ class Tick:
 @dataclass
 class RuntimeReport:
     """The run: periods, jitter of the period [s] (``|period - nominal|``: median, p99,
-    max), wake-up latency after each deadline [s], deadline misses, and why it ended."""
+    max), wake-up latency after each deadline [s], deadline misses, and why it ended.
+    Medians and p99 are over the last :data:`STATS_WINDOW` periods, maxima over the run."""
 
     periods: int
     period_s: float
@@ -218,11 +250,48 @@ class RuntimeReport:
         return out
 
 
-def _stats(values: list[float]) -> tuple[float, float, float]:
-    if not values:
+#: Periods whose timing the report's median and p99 cover (the last ones: 15 min at
+#: 7 ms, 1 MB per figure); the maximum covers the whole run.
+STATS_WINDOW = 131_072
+
+
+class Samples:
+    """A bounded record of one figure per period [s]: the last ``size`` values (a numpy
+    ring) and the count, minimum and maximum over the whole run. Iterating gives the
+    kept values, oldest first."""
+
+    def __init__(self, size: int | None = None) -> None:
+        self._a = np.empty(int(STATS_WINDOW if size is None else size))
+        self.count = 0
+        self.min = math.inf
+        self.max = -math.inf
+
+    def append(self, value: float) -> None:
+        self._a[self.count % self._a.size] = value
+        self.count += 1
+        if value > self.max:
+            self.max = value
+        if value < self.min:
+            self.min = value
+
+    def values(self) -> np.ndarray:
+        n, size = self.count, self._a.size
+        if n <= size:
+            return self._a[:n].copy()
+        k = n % size
+        return np.concatenate([self._a[k:], self._a[:k]])
+
+    def __len__(self) -> int:
+        return min(self.count, self._a.size)
+
+    def __iter__(self) -> Any:
+        return iter(self.values().tolist())
+
+
+def _stats(a: np.ndarray, largest: float) -> tuple[float, float, float]:
+    if a.size == 0:
         return 0.0, 0.0, 0.0
-    a = np.asarray(values)
-    return float(np.median(a)), float(np.percentile(a, 99)), float(a.max())
+    return float(np.median(a)), float(np.percentile(a, 99)), float(largest)
 
 
 def _first(a: Any) -> float:
@@ -237,8 +306,9 @@ class Runtime:
     """A controller run against a :class:`WalkerIO` at its period (module docstring).
 
     ``clock`` and ``sleep`` (default :func:`time.monotonic`, :func:`time.sleep`) pace
-    :meth:`run`; a simulated clock (:class:`~sharewalk.runtime.io.SimClock`) runs the same
-    loop as fast as possible.
+    :meth:`run`; a simulated clock (:class:`~sharewalk.runtime.simulated.SimClock`) runs
+    the same loop as fast as possible. One Runtime is one run: once released, build a new
+    one (the tablet builds one per destination).
     """
 
     def __init__(self, controller: Any, io: WalkerIO, path: Path, params: RuntimeParams = RuntimeParams(), *,
@@ -255,6 +325,18 @@ class Runtime:
         self.clock = clock or time.monotonic
         self.sleep = sleep or time.sleep
         self.names = names
+        # each actuator's check, once: (name, kind, a, b) with scalar bounds
+        self._rules: dict[str, tuple[str, float, float, tuple[float, ...]]] = {}
+        for name in io.actuators:
+            rule = params.bounds(name)
+            if rule is None:
+                self._rules[name] = ("finite", -math.inf, math.inf, ())
+            elif rule[0] == "levels":
+                self._rules[name] = ("levels", -math.inf, math.inf, tuple(float(v) for v in rule[1]))
+            elif rule[0] == "abs":
+                self._rules[name] = ("abs", -float(rule[1]), float(rule[1]), ())
+            else:
+                self._rules[name] = ("range", float(rule[1][0]), float(rule[1][1]), ())
         self.released = False
         self.reason: str | None = None
         self.fault: str | None = None
@@ -268,25 +350,36 @@ class Runtime:
         self._frozen_since: float = 0.0
         self._writes = 0
         self._last: Tick | None = None
-        self.latencies: list[float] = []
-        self.periods_s: list[float] = []
+        self.latencies = Samples()  # wake-up after each deadline [s]
+        self.periods_s = Samples()  # start to start [s]
         self.misses = 0
         self._run_misses = 0
-        self._lock = threading.Lock()
+        self._lock = threading.Lock()  # one period at a time
+        # a release against a write: once released, no command is written any more
+        self._io_lock = threading.RLock()
+        self._busy: tuple[str, float] | None = None  # (what the loop is doing, since [clock s])
+        self._period_start = 0.0
 
     # ------------------------------------------------------------ release
     def release(self, reason: str, fault: bool = True) -> None:
-        """Release the walker (once) and record why; ``fault`` marks the reason a fault."""
-        if not self.released:
-            self.released = True
-            self.reason = reason
-            if fault:
-                self.fault = reason
+        """Release the walker (once) and record why; ``fault`` marks the reason a fault.
+        Safe from any thread: no command is written after it (a write in progress is
+        waited for up to ``read_timeout_s``, then the IO is released all the same)."""
+        locked = self._io_lock.acquire(timeout=self.params.read_timeout_s)
         try:
-            self.io.release()
-        except Exception as exc:  # release never raises by contract; record a broken one
-            self.fault = self.fault or reason
-            self.reason = f"{self.reason}; release raised {type(exc).__name__}: {exc}"
+            if not self.released:
+                self.reason = reason
+                if fault:
+                    self.fault = reason
+                self.released = True
+            try:
+                self.io.release()
+            except Exception as exc:  # release never raises by contract; record a broken one
+                self.fault = self.fault or reason
+                self.reason = f"{self.reason}; release raised {type(exc).__name__}: {exc}"
+        finally:
+            if locked:
+                self._io_lock.release()
 
     def _fail(self, reason: str) -> None:
         self.release(reason)
@@ -295,6 +388,7 @@ class Runtime:
     # ------------------------------------------------------------ one period
     def _read(self) -> Observation:
         t0 = self.clock()
+        self._busy = ("read", self._period_start)
         try:
             obs = self.io.read()
         except WalkerStopped as exc:
@@ -302,6 +396,8 @@ class Runtime:
             raise _Stop from None
         except Exception as exc:
             self._fail(f"read failed: {type(exc).__name__}: {exc}")
+        if self.released:  # the watchdog thread released the walker while the read hung
+            raise _Stop
         now = self.clock()
         if now - t0 > self.params.read_timeout_s:
             self._fail(f"late read: {1e3 * (now - t0):.1f} ms > read_timeout_s {1e3 * self.params.read_timeout_s:g} ms")
@@ -337,40 +433,40 @@ class Runtime:
                        f"the walker reports moving (frozen_limit_s {1e3 * self.params.frozen_limit_s:g} ms)")
         return obs
 
+    def _scalar(self, name: str, a: Any) -> float:
+        """The one value of a batch-1 command entry, finite (else the walker is released)."""
+        try:
+            v = a if type(a) is float else np.asarray(a, dtype=float).item()
+        except (TypeError, ValueError):
+            self._fail(f"invalid command: {name} is not one number (batch 1)")
+        if not math.isfinite(v):
+            self._fail(f"invalid command: {name} is not finite ({v})")
+        return v
+
     def _check(self, command: Command) -> None:
         p = self.params
-
-        def finite(name: str, a: Any) -> np.ndarray:
-            try:
-                arr = np.asarray(a, dtype=float)
-            except (TypeError, ValueError):
-                self._fail(f"invalid command: {name} is not a number")
-            if arr.size < 1 or not np.all(np.isfinite(arr)):
-                self._fail(f"invalid command: {name} is not finite ({arr.reshape(-1)[:1]})")
-            return arr
-
-        a = finite("authority", command.authority)
-        if np.any(a < 0.0) or np.any(a > 1.0):
-            self._fail(f"invalid command: authority {_first(a):g} outside [0, 1]")
-        om = finite("omega", command.omega)
-        if np.any(np.abs(om) > p.max_omega):
-            self._fail(f"invalid command: |omega| {abs(_first(om)):g} rad/s > max_omega {p.max_omega:g}")
+        a = self._scalar("authority", command.authority)
+        if not 0.0 <= a <= 1.0:
+            self._fail(f"invalid command: authority {a:g} outside [0, 1]")
+        om = self._scalar("omega", command.omega)
+        if abs(om) > p.max_omega:
+            self._fail(f"invalid command: |omega| {abs(om):g} rad/s > max_omega {p.max_omega:g}")
         if command.curvature is not None:
-            finite("curvature", command.curvature)
+            self._scalar("curvature", command.curvature)
+        rules = self._rules
         for name, value in command.actuators.items():
-            arr = finite(f"actuator {name}", value)
-            if name not in self.io.actuators:
-                self._fail(f"invalid command: actuator {name!r} is not one of the walker's {list(self.io.actuators)}")
-            rule = p.bounds(name)
+            v = self._scalar(f"actuator {name}", value)
+            rule = rules.get(name)
             if rule is None:
-                continue
-            kind, lim = rule
-            if kind == "levels" and not np.all(np.isin(arr, lim)):
-                self._fail(f"invalid command: {name} = {_first(arr):g}, expected one of {list(lim)}")
-            if kind == "abs" and np.any(np.abs(arr) > lim):
-                self._fail(f"invalid command: |{name}| = {abs(_first(arr)):g} > {lim:g}")
-            if kind == "range" and (np.any(arr < lim[0]) or np.any(arr > lim[1])):
-                self._fail(f"invalid command: {name} = {_first(arr):g} outside [{lim[0]:g}, {lim[1]:g}]")
+                self._fail(f"invalid command: actuator {name!r} is not one of the walker's {list(self.io.actuators)}")
+            kind, lo, hi, levels = rule
+            if kind == "levels":
+                if v not in levels:
+                    self._fail(f"invalid command: {name} = {v:g}, expected one of {list(levels)}")
+            elif not lo <= v <= hi:
+                if kind == "abs":
+                    self._fail(f"invalid command: |{name}| = {abs(v):g} > {hi:g}")
+                self._fail(f"invalid command: {name} = {v:g} outside [{lo:g}, {hi:g}]")
 
     def _frame(self, obs: Observation) -> Projection:
         x, y, th = (np.asarray(getattr(obs, n), dtype=float).reshape(-1)[:1] for n in ("x", "y", "theta"))
@@ -416,11 +512,15 @@ class Runtime:
         """One period's work (read, checks, controller step, write), without sleeping.
         A fault releases the walker: the tick then has ``released`` and the ``reason``."""
         with self._lock:
-            return self._step()
+            if self.released:
+                raise RuntimeError(f"the walker was released ({self.reason}): start a new Runtime")
+            self._period_start = self.clock()
+            try:
+                return self._step()
+            finally:
+                self._busy = None
 
     def _step(self) -> Tick:
-        if self.released:
-            raise RuntimeError(f"the walker was released ({self.reason}): start a new Runtime")
         obs = proj = command = None
         try:
             obs = self._read()
@@ -431,6 +531,7 @@ class Runtime:
             if confirmed is not None:
                 if self._writes - int(confirmed) > self.params.max_unacked_writes:
                     self._fail(f"dropped writes: the walker confirmed {confirmed} of {self._writes} commands")
+            self._busy = ("controller step", self._period_start)
             proj = self._frame(obs)
             if _first(proj.s) >= self.path.length - 1e-9:
                 self.arrived = True
@@ -445,8 +546,14 @@ class Runtime:
             except Exception as exc:
                 self._fail(f"controller failed: {type(exc).__name__}: {exc}")
             self._check(command)
+            self._busy = ("write", self._period_start)
             try:
-                self.io.write(command)
+                with self._io_lock:
+                    if self.released:  # released meanwhile (the watchdog thread, a stop): not written
+                        raise _Stop
+                    self.io.write(command)
+            except _Stop:
+                raise
             except Exception as exc:
                 self._fail(f"write failed: {type(exc).__name__}: {exc}")
             self._writes += 1
@@ -459,23 +566,17 @@ class Runtime:
         self._k += 1
         return tick
 
-    def set_path(self, path: Path, controller: Any = None) -> None:
-        """Follow a new path from the next period (a destination chosen on the tablet):
-        the strategy ``controller`` built for it (default: the current one) starts afresh
-        from the next observation."""
-        with self._lock:  # (called from another thread: between two periods)
-            self.path = path
-            self._proj = None
-            if controller is not None:
-                self.controller = controller
-            self._state = None
-
     # ------------------------------------------------------------ the paced loop
     def run(self, duration_s: float | None = None, *, stop: threading.Event | None = None,
             on_tick: Callable[[Tick], None] | None = None, speed: float = 1.0) -> RuntimeReport:
         """Run periods at their deadlines until ``duration_s`` (of the IO's time), arrival,
         ``stop`` set, a fault, or SIGINT/SIGTERM (handlers installed only in the main
         thread); the walker is always released at the end.
+
+        A watchdog thread runs alongside (module docstring): it releases the walker when
+        the loop is stuck in the IO, the controller or ``on_tick``, when a signal arrives
+        or ``stop`` is set, without waiting for the loop. A second signal raises
+        :class:`KeyboardInterrupt` in the main thread (the walker is already released).
 
         ``on_tick(tick)`` runs in this thread after each period's write: it shares the
         period's budget, so it must be short (push the tick to a queue); a slow one causes
@@ -492,11 +593,24 @@ class Runtime:
         period = self.params.period_s / speed
         received: list[str] = []
         previous: dict[int, Any] = {}
+        wake: tuple[socket.socket, socket.socket] | None = None
+        old_wakeup = -1
         if threading.current_thread() is threading.main_thread():
             def handler(signum: int, frame: Any) -> None:
                 received.append(signal.Signals(signum).name)
+                if len(received) > 1:  # the walker is released already: stop waiting for the IO
+                    raise KeyboardInterrupt(f"second signal {received[-1]}")
             for sig in (signal.SIGINT, signal.SIGTERM):
                 previous[sig] = signal.signal(sig, handler)
+            # the C-level handler writes the signal's number here at once, even while
+            # the main thread is stuck in the IO: the watchdog thread reads it
+            wake = socket.socketpair()
+            for end in wake:
+                end.setblocking(False)
+            old_wakeup = signal.set_wakeup_fd(wake[1].fileno(), warn_on_full_buffer=False)
+        done = threading.Event()
+        watchdog = threading.Thread(target=self._watch, args=(done, None if wake is None else wake[0], stop, period),
+                                    name="sharewalk-runtime-watchdog", daemon=True)
         wall0 = time.monotonic()
         n_max = None if duration_s is None else max(1, int(math.ceil(duration_s / self.params.period_s - 1e-9)))
         last_start = None
@@ -504,6 +618,7 @@ class Runtime:
         k = 0
         try:
             self.warm_up()
+            watchdog.start()
             start = self.clock()
             while not self.released:
                 if received:
@@ -517,21 +632,31 @@ class Runtime:
                     break
                 deadline = start + k * period
                 self._wait(deadline)
+                if received or (stop is not None and stop.is_set()) or self.released:
+                    continue  # (checked again after the wait: nothing more is written after a stop)
                 began = self.clock()
                 self.latencies.append(began - deadline)
                 if last_start is not None:
                     self.periods_s.append(began - last_start)
                 last_start = began
-                tick = self.step()
-                if on_tick is not None:  # (also the last tick, released)
-                    try:
-                        on_tick(tick)
-                    except Exception as exc:
-                        if not self.released:
-                            self.release(f"on_tick failed: {type(exc).__name__}: {exc}")
-                        else:
-                            self.reason = f"{self.reason}; on_tick then raised {type(exc).__name__}: {exc}"
+                with self._lock:
+                    if self.released:
                         break
+                    self._period_start = began
+                    try:
+                        tick = self._step()
+                        if on_tick is not None:  # (also the last tick, released)
+                            self._busy = ("on_tick", began)
+                            try:
+                                on_tick(tick)
+                            except Exception as exc:
+                                if not self.released:
+                                    self.release(f"on_tick failed: {type(exc).__name__}: {exc}")
+                                else:
+                                    self.reason = f"{self.reason}; on_tick then raised {type(exc).__name__}: {exc}"
+                                break
+                    finally:
+                        self._busy = None
                 k += 1
                 ended = self.clock()
                 if ended > start + k * period:  # the work overran the next deadline
@@ -541,7 +666,7 @@ class Runtime:
                     behind = int((ended - start) / period) - k
                     if behind > 0:  # skip the deadlines already gone (the IO's time went on)
                         k += behind
-                    if in_row >= self.params.max_consecutive_misses:
+                    if in_row >= self.params.max_consecutive_misses and not self.released:
                         self.release(f"deadline misses: {in_row} in a row")
                         break
                 else:
@@ -553,9 +678,57 @@ class Runtime:
         finally:
             if not self.released:
                 self.release("interrupted")
+            done.set()
+            if watchdog.is_alive():
+                watchdog.join(1.0)
+            if wake is not None:
+                signal.set_wakeup_fd(old_wakeup)
+                for end in wake:
+                    end.close()
             for sig, old in previous.items():
                 signal.signal(sig, old)
         return self.report(speed=speed, wall_time_s=time.monotonic() - wall0)
+
+    def _watch(self, done: threading.Event, wake: socket.socket | None, stop: threading.Event | None,
+               period: float) -> None:
+        """The watchdog thread of :meth:`run`: signals, ``stop``, and a loop stuck in a
+        period's work (measured on the runtime's clock; a simulated clock is not watched)."""
+        poll = max(0.001, min(0.005, period / 2))
+        watch_work = self.sleep is time.sleep
+        p = self.params
+        while not done.is_set() and not self.released:
+            if wake is not None:
+                try:
+                    ready = select.select([wake], [], [], poll)[0]
+                    data = wake.recv(64) if ready else b""
+                except (BlockingIOError, InterruptedError):
+                    data = b""
+                except OSError:  # the socket closed: the run is over
+                    return
+                for number in data:
+                    if number in (signal.SIGINT, signal.SIGTERM):
+                        self.release(f"signal {signal.Signals(number).name}", fault=False)
+                        return
+            else:
+                done.wait(poll)
+            if not watch_work:
+                continue
+            if stop is not None and stop.is_set():
+                self.release("stopped", fault=False)
+                return
+            busy = self._busy
+            if busy is None:
+                continue
+            what, since = busy
+            took = self.clock() - since
+            if what == "read" and took > p.read_timeout_s:
+                self.release(f"late read: no answer after {1e3 * took:.1f} ms (read_timeout_s "
+                             f"{1e3 * p.read_timeout_s:g} ms), released by the watchdog thread")
+                return
+            if what != "read" and took > p.work_timeout_s:
+                self.release(f"stuck {what}: still running after {1e3 * took:.1f} ms (work_timeout_s "
+                             f"{1e3 * p.work_timeout_s:g} ms), released by the watchdog thread")
+                return
 
     def warm_up(self) -> None:
         """Run the controller and the static frame once on a made-up observation at the
@@ -591,9 +764,10 @@ class Runtime:
     def report(self, speed: float = 1.0, wall_time_s: float = 0.0) -> RuntimeReport:
         """The report of the run so far."""
         nominal = self.params.period_s / speed
-        jit = [abs(p - nominal) for p in self.periods_s]
-        jm, jp, jx = _stats(jit)
-        lm, lp, lx = _stats(self.latencies)
+        periods, lat = self.periods_s, self.latencies
+        largest = max(abs(periods.max - nominal), abs(periods.min - nominal)) if periods.count else 0.0
+        jm, jp, jx = _stats(np.abs(periods.values() - nominal), largest)
+        lm, lp, lx = _stats(lat.values(), lat.max)
         last = self._last
         return RuntimeReport(periods=self._k, period_s=self.params.period_s, jitter_median_s=jm, jitter_p99_s=jp,
                              jitter_max_s=jx, latency_median_s=lm, latency_p99_s=lp, latency_max_s=lx,

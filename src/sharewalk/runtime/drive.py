@@ -54,10 +54,11 @@ def drive_scenario(scenario: Any, *, seed: int | None = None, realtime: bool = F
                    on_tick: Callable[[Tick], None] | None = None, stop: threading.Event | None = None,
                    params: RuntimeParams | None = None) -> tuple[RuntimeReport, list[Tick] | None, SimulatedWalkerIO]:
     """Run ``scenario`` through the runtime (module docstring); returns the report, the
-    ticks (kept when not ``realtime`` or when asked by ``keep`` in ``on_tick``: here, kept
-    only for the simulated clock) and the IO. ``duration_s`` defaults to the scenario's."""
+    ticks (kept on the simulated clock; ``None`` with ``realtime``, where ``on_tick`` sees
+    each one) and the IO. ``duration_s`` defaults to the scenario's, ``params`` to
+    :meth:`RuntimeParams.for_scenario` (its ``dt``)."""
     check_scenario(scenario)
-    params = params or RuntimeParams(period_s=scenario.settings.dt)
+    params = params or RuntimeParams.for_scenario(scenario)
     if duration_s is None:
         duration_s = scenario.settings.duration
     if realtime:

@@ -7,12 +7,20 @@ injects one fault (:data:`FAULTS`):
 * ``"exception"``: the read raises :class:`InjectedFault`;
 * ``"nan"``: the read's ``field`` (default ``x``) is NaN (``"inf"``: infinite);
 * ``"frozen"``: the read repeats the last good observation, its clock frozen too
-  (``freeze_clock=False``: values frozen, a fresh ``t``);
+  (``freeze_clock=False``: values frozen, a fresh ``t``); there is nothing to repeat
+  before the first good read, so the fault starts after it;
 * ``"drop"``: writes are silently not forwarded (the walker never applies them; its
   :meth:`acknowledged` count stops, as a device's echoed sequence number would);
 * ``"write_error"``: the write raises (a transport that reports the failure).
 
-``count`` limits the fault to that many reads or writes (``None``: for ever).
+``count`` limits the fault to that many reads or writes (``None``: for ever);
+:attr:`FaultyWalkerIO.injected` counts the faults actually injected.
+
+``FaultyWalkerIO(io, ...)`` offers what the inner IO offers beyond :class:`WalkerIO`,
+and nothing else: ``set_time_scale`` (:class:`~sharewalk.runtime.core.SimulatedTime`)
+and ``set_path`` (:class:`~sharewalk.runtime.core.SimulatedPerson`) only when the inner
+IO has them (the constructor returns the matching subclass), ``pose`` always (it raises
+``AttributeError`` when the inner IO has none).
 """
 
 from __future__ import annotations
@@ -21,11 +29,16 @@ import time
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
 from ..contract import Command, Observation
-from .core import SimulatedTime, WalkerFault
+from ..geometry.path import Path
+from .core import SimulatedPerson, SimulatedTime, WalkerFault
 
 #: The faults :class:`FaultyWalkerIO` injects.
 FAULTS = ("late", "exception", "nan", "inf", "frozen", "drop", "write_error")
+
+_READ_FAULTS = ("late", "exception", "nan", "inf", "frozen")
 
 
 class InjectedFault(WalkerFault):
@@ -34,6 +47,11 @@ class InjectedFault(WalkerFault):
 
 class FaultyWalkerIO:
     """Wraps ``io`` and injects ``fault`` from read (or write) number ``at`` (0-based)."""
+
+    def __new__(cls, io: Any, *args: Any, **kwargs: Any) -> FaultyWalkerIO:
+        if cls is FaultyWalkerIO:  # the subclass offering what the inner IO offers
+            cls = _CLASSES[(isinstance(io, SimulatedTime), isinstance(io, SimulatedPerson))]
+        return super().__new__(cls)
 
     def __init__(self, io: Any, fault: str, *, at: int = 0, count: int | None = None, late_s: float = 0.05,
                  field: str = "x", freeze_clock: bool = True, sleep: Callable[[float], None] | None = None) -> None:
@@ -44,6 +62,7 @@ class FaultyWalkerIO:
         self.sleep = sleep or time.sleep
         self.vehicle = io.vehicle
         self.actuators = tuple(io.actuators)
+        self.has_steering_column = bool(io.has_steering_column)
         self.reads = 0
         self.writes = 0
         self.forwarded = 0
@@ -56,22 +75,20 @@ class FaultyWalkerIO:
     def read(self) -> Observation:
         n = self.reads
         self.reads += 1
-        if self.fault in ("late", "exception", "nan", "inf", "frozen") and self._active(n):
+        active = self.fault in _READ_FAULTS and self._active(n)
+        if active and self.fault == "frozen" and self._last is not None:
+            self.injected += 1
+            return self._last if self.freeze_clock else self._last._replace(t=self.io.read().t)
+        if active and self.fault != "frozen":
             self.injected += 1
             if self.fault == "exception":
                 raise InjectedFault(f"injected read failure at read {n}")
-            if self.fault == "frozen" and self._last is not None:
-                if self.freeze_clock:
-                    return self._last
-                return self._last._replace(t=self.io.read().t)
             if self.fault == "late":
                 self.sleep(self.late_s)
             obs = self.io.read()
             if self.fault in ("nan", "inf"):
-                import numpy as np
-
-                bad = np.full_like(np.asarray(getattr(obs, self.field), dtype=float), np.nan if self.fault == "nan"
-                                   else np.inf)
+                bad = np.full_like(np.asarray(getattr(obs, self.field), dtype=float),
+                                   np.nan if self.fault == "nan" else np.inf)
                 obs = obs._replace(**{self.field: bad})
             return obs
         obs = self.io.read()
@@ -100,12 +117,37 @@ class FaultyWalkerIO:
     def close(self) -> None:
         self.io.close()
 
-    def set_time_scale(self, scale: float) -> None:
-        if not isinstance(self.io, SimulatedTime):
-            raise ValueError("speed != 1 needs a simulated walker")
-        self.io.set_time_scale(scale)
+    @property
+    def pose(self) -> tuple[float, float, float]:
+        """The inner IO's ``pose`` (``AttributeError`` if it has none)."""
+        return self.io.pose
 
-    def __getattr__(self, name: str) -> Any:  # pose, set_path... of the inner IO
-        if name == "io":
-            raise AttributeError(name)
-        return getattr(self.io, name)
+
+class _TimeScale:
+    def set_time_scale(self, scale: float) -> None:
+        """The inner simulated IO's (:class:`~sharewalk.runtime.core.SimulatedTime`)."""
+        self.io.set_time_scale(scale)  # type: ignore[attr-defined]
+
+
+class _Person:
+    def set_path(self, path: Path) -> None:
+        """The inner simulated IO's (:class:`~sharewalk.runtime.core.SimulatedPerson`)."""
+        self.io.set_path(path)  # type: ignore[attr-defined]
+
+
+class FaultySimulatedWalkerIO(_TimeScale, _Person, FaultyWalkerIO):
+    """A :class:`FaultyWalkerIO` around a simulated walker (time scale and person)."""
+
+
+class _FaultyTimeScaleIO(_TimeScale, FaultyWalkerIO):
+    pass
+
+
+class _FaultyPersonIO(_Person, FaultyWalkerIO):
+    pass
+
+
+_CLASSES: dict[tuple[bool, bool], type[FaultyWalkerIO]] = {
+    (False, False): FaultyWalkerIO, (True, True): FaultySimulatedWalkerIO,
+    (True, False): _FaultyTimeScaleIO, (False, True): _FaultyPersonIO,
+}

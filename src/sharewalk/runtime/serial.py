@@ -35,13 +35,16 @@ The pose is the odometry of §3.2, integrated here from the encoder counts with 
 step ``x += ds cos(theta + dtheta / 2)``, ``ds = r (dphi_R + dphi_L) / 2``, ``dtheta =
 r (dphi_R - dphi_L) / b``, reset to ``loc`` whenever a localization pose arrives; ``v``
 and ``omega`` are ``ds`` and ``dtheta`` over the walker's ``t`` step. An answer that does
-not come within ``answer_timeout_s``, a malformed or out-of-sequence line, or a write that
-times out raises :class:`~sharewalk.runtime.core.WalkerFault`: the runtime releases.
+not come within ``answer_timeout_s``, a malformed or out-of-sequence line (``r`` and ``ack``
+must be integers), or a write that times out (``write_timeout_s``; the port is not
+flushed, which would wait for the whole transmission unbounded) raises
+:class:`~sharewalk.runtime.core.WalkerFault`: the runtime releases.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass
 from typing import Any
 
@@ -65,9 +68,11 @@ VEHICLE_ACTUATORS: dict[str, tuple[str, ...]] = {
 class SerialParams:
     """The serial link and the encoders of :class:`SerialWalkerIO`."""
 
-    baudrate: int = param(115200, unit="bit/s", symbol="", source="chosen: a state line of ~80 bytes takes 7 ms "
-                          "at 115200 bit/s; USB serial adapters ignore it", doc="serial line speed",
-                          ge=1200, le=12_000_000)
+    baudrate: int = param(921600, unit="bit/s", symbol="", source="chosen: a period's request, state line "
+                          "and command (up to ~240 bytes of 10 bits, the front-steering walker's) take 2.6 ms "
+                          "at 921600 bit/s, under half the 7 ms period of §3.2; 115200 bit/s (21 ms) cannot "
+                          "fit it. USB serial adapters ignore it", doc="serial line speed", ge=1200,
+                          le=12_000_000)
     answer_timeout_s: float = param(0.005, unit="s", symbol="", source="chosen: within the 7 ms period of §3.2",
                                     doc="longest wait for the answer to a read (or a release)", gt=0.0, le=10.0)
     write_timeout_s: float = param(0.005, unit="s", symbol="", source="chosen: within the 7 ms period of §3.2",
@@ -102,6 +107,16 @@ def parse_fields(words: list[str], line: str) -> dict[str, str]:
 
 def _f(a: Any) -> str:
     return repr(float(np.asarray(a, dtype=float).reshape(-1)[0]))
+
+
+def _int(fields: dict[str, str], key: str, line: str) -> int:
+    """An integer field (a request number, a sequence number)."""
+    try:
+        return int(fields[key])
+    except KeyError:
+        raise WalkerFault(f"malformed line from the walker: {line!r} (no {key}=)") from None
+    except ValueError:
+        raise WalkerFault(f"malformed line from the walker: {line!r} ({key}= is not an integer)") from None
 
 
 def _num(fields: dict[str, str], key: str, line: str) -> float:
@@ -142,6 +157,9 @@ class SerialWalkerIO:
         self.seq = 0
         self.ack = 0
         self.closed = False
+        # one exchange on the port at a time: a release from another thread (the runtime's
+        # watchdog, a stop) waits for the read or write in progress, never interleaves
+        self._lock = threading.Lock()
 
     # ------------------------------------------------------------ lines
     def _send(self, data: bytes) -> None:
@@ -151,12 +169,6 @@ class SerialWalkerIO:
             raise WalkerFault(f"serial write failed: {type(exc).__name__}: {exc}") from None
         if n is not None and n != len(data):
             raise WalkerFault(f"serial write incomplete: {n} of {len(data)} bytes")
-        flush = getattr(self.port, "flush", None)
-        if flush is not None:
-            try:
-                flush()
-            except Exception as exc:
-                raise WalkerFault(f"serial write failed: {type(exc).__name__}: {exc}") from None
 
     def _line(self) -> str:
         try:
@@ -173,6 +185,10 @@ class SerialWalkerIO:
 
     # ------------------------------------------------------------ WalkerIO
     def read(self) -> Observation:
+        with self._lock:
+            return self._read()
+
+    def _read(self) -> Observation:
         if self.closed:
             raise WalkerFault("the serial walker is closed")
         self.requests += 1
@@ -189,10 +205,10 @@ class SerialWalkerIO:
         if verb != "S":
             raise WalkerFault(f"malformed line from the walker: {line!r} (expected a state line S ...)")
         fields = parse_fields(rest.split(), line)
-        if _num(fields, "r", line) != n:
+        if _int(fields, "r", line) != n:
             raise WalkerFault(f"out-of-sequence answer: {line!r} (expected r={n})")
         t = _num(fields, "t", line)
-        self.ack = int(_num(fields, "ack", line))
+        self.ack = _int(fields, "ack", line)
         enc = (_num(fields, "enc_r", line), _num(fields, "enc_l", line))
         self._odometry(t, enc)
         if "loc" in fields:
@@ -226,10 +242,11 @@ class SerialWalkerIO:
         self._enc, self._t = enc, t
 
     def write(self, command: Command) -> None:
-        if self.closed:
-            raise WalkerFault("the serial walker is closed")
-        self.seq += 1
-        self._send(format_command(self.seq, command))
+        with self._lock:
+            if self.closed:
+                raise WalkerFault("the serial walker is closed")
+            self.seq += 1
+            self._send(format_command(self.seq, command))
 
     def acknowledged(self) -> int:
         """The commands the walker confirmed (the ``ack`` of its last state line)."""
@@ -238,14 +255,15 @@ class SerialWalkerIO:
     def release(self) -> None:
         """Send ``X`` and wait briefly for ``K``; never raises (the board's own watchdog
         releases a walker whose host went silent)."""
-        if self.closed:
-            return
-        try:
-            self.port.reset_input_buffer()
-            self._send(b"X\n")
-            self._line()
-        except Exception:
-            pass
+        with self._lock:
+            if self.closed:
+                return
+            try:
+                self.port.reset_input_buffer()
+                self._send(b"X\n")
+                self._line()
+            except Exception:
+                pass
 
     def close(self) -> None:
         if not self.closed:

@@ -133,23 +133,26 @@ class SimulatedWalkerIO:
     def write(self, command: Command) -> None:
         if self.closed:
             raise WalkerFault("the simulated walker is closed")
-        self._command = command
-        self.writes += 1
-        self.applied = self.writes
+        with self._lock:  # (against a release from another thread: one or the other, whole)
+            self._command = command
+            self.writes += 1
+            self.applied = self.writes
 
     def acknowledged(self) -> int:
         """Commands the plant holds (all of them: the simulated drives never lose one)."""
         return self.applied
 
     def release(self) -> None:
-        self._command = self.passive
-        self._delay.clear()  # nothing in flight reaches the wheels any more
-        self.released = True
-        for device in self.devices.values():
-            try:
-                device.command(0.0, self.t)
-            except Exception:  # pragma: no cover - simulated devices do not fail
-                pass
+        """Passive from now on (safe from any thread: it waits for a plant step in progress)."""
+        with self._lock:
+            self._command = self.passive
+            self._delay.clear()  # nothing in flight reaches the wheels any more
+            self.released = True
+            for device in self.devices.values():
+                try:
+                    device.command(0.0, self.t)
+                except Exception:  # pragma: no cover - simulated devices do not fail
+                    pass
 
     def close(self) -> None:
         self.closed = True

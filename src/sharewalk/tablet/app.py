@@ -14,10 +14,15 @@ Routes:
 
 Security: with a ``token``, every HTTP request and WebSocket needs it (``?token=T``,
 the header ``X-Sharewalk-Token: T`` or ``Authorization: Bearer T``; compared with
-:func:`hmac.compare_digest`), else 401 (the WebSocket is refused). Without a token the
-server is for this machine only: the ``Host`` header must name a loopback address
-(against DNS rebinding). A WebSocket or a command whose ``Origin`` is another site is
-refused (a web page elsewhere cannot drive the walker), and commands need a JSON body.
+:func:`hmac.compare_digest`), else 401 (a WebSocket is accepted, then closed with 1008
+and the reason, so that the page can say "wrong token"). Without a token the server is
+for this machine only: the ``Host`` header must name a loopback address (``localhost``,
+127.0.0.0/8, ``::1``; against DNS rebinding). A WebSocket or a command whose ``Origin``
+is another site is refused (a web page elsewhere cannot drive the walker), and commands
+need a JSON body. A malformed ``Host`` or ``Origin`` is refused (403), never an error.
+
+Each WebSocket message is answered in its own task: a ``stop`` is not queued behind a
+``go`` still planning.
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ from starlette.routing import Route, WebSocketRoute
 from starlette.types import ASGIApp, Receive, Scope, Send
 from starlette.websockets import WebSocket, WebSocketDisconnect
 
+from .command import is_loopback
 from .messages import MAX_MESSAGE_BYTES, GoRequest, MessageError, PingRequest, PlanRequest, error_message, parse_message
 from .session import TabletSession, display_name, plain_reason
 
@@ -48,7 +54,9 @@ log = logging.getLogger(__name__)
 MEDIA_TYPES = {".html": "text/html; charset=utf-8", ".js": "text/javascript; charset=utf-8",
                ".css": "text/css; charset=utf-8", ".svg": "image/svg+xml", ".png": "image/png"}
 
-#: Host names that mean this machine (the ``Host`` a page on the tablet itself sends).
+#: Host names that mean this machine (the ``Host`` a page on the tablet itself sends);
+#: the guard accepts every loopback address (:func:`~sharewalk.tablet.command.is_loopback`:
+#: 127.0.0.0/8 too, as ``sharewalk serve --host`` does).
 LOOPBACK_HOSTS = ("127.0.0.1", "localhost", "::1")
 
 #: Headers of every response: nothing from another origin, no inline script, no referrer
@@ -97,9 +105,30 @@ def supplied_token(scope: Scope) -> str | None:
 
 
 def _host_name(host_header: str | None) -> str:
+    """The host name of a ``Host`` header, lower case; ``""`` if missing or malformed
+    (``[::1``, ``[zz]:80``: refused, never an error of the server)."""
     if not host_header:
         return ""
-    return (urlsplit(f"//{host_header}").hostname or "").lower()
+    try:
+        return (urlsplit(f"//{host_header}").hostname or "").lower()
+    except ValueError:
+        return ""
+
+
+def _netloc(url: str) -> str | None:
+    """The ``host:port`` of an ``Origin`` header, lower case; ``None`` if malformed."""
+    try:
+        return urlsplit(url).netloc.lower()
+    except ValueError:
+        return None
+
+
+def same_origin(origin: str | None, host_header: str | None) -> bool:
+    """Whether a request's ``Origin`` (if any) is this server (its ``Host``)."""
+    if origin is None:
+        return True
+    netloc = _netloc(origin)
+    return netloc is not None and netloc != "" and netloc == (host_header or "").lower()
 
 
 class Guard:
@@ -118,12 +147,12 @@ class Guard:
                 return 401, "this server needs its token: add ?token=T to the address"
             if not hmac.compare_digest(supplied.encode("utf-8", "replace"), self.token):
                 return 401, "wrong token"
-        elif self.allowed_hosts is not None and _host_name(_header(scope, b"host")) not in self.allowed_hosts:
-            return 403, "this server answers only on its loopback address (e.g. http://127.0.0.1:PORT/)"
-        origin = _header(scope, b"origin")
-        if origin is not None and scope["type"] == "websocket":
-            if urlsplit(origin).netloc.lower() != (_header(scope, b"host") or "").lower():
-                return 403, "a page from another site may not connect"
+        elif self.allowed_hosts is not None:
+            name = _host_name(_header(scope, b"host"))
+            if not (is_loopback(name) or name in self.allowed_hosts):
+                return 403, "this server answers only on its loopback address (e.g. http://127.0.0.1:PORT/)"
+        if scope["type"] == "websocket" and not same_origin(_header(scope, b"origin"), _header(scope, b"host")):
+            return 403, "a page from another site may not connect"
         return None
 
     async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
@@ -137,8 +166,9 @@ class Guard:
         status, text = refusal
         if scope["type"] == "http":
             await PlainTextResponse(text, status_code=status, headers=SECURITY_HEADERS)(scope, receive, send)
-        else:
-            await receive()  # websocket.connect
+        else:  # accepted, then closed with 1008 and the reason: the page can tell a wrong token
+            await receive()  # websocket.connect (a refusal before accepting reaches a browser as 1006)
+            await send({"type": "websocket.accept"})
             await send({"type": "websocket.close", "code": 1008, "reason": text})
 
 
@@ -218,8 +248,7 @@ def create_app(session: TabletSession, *, token: str | None = None,
         if content_type != "application/json":
             return JSONResponse(error_message("expected a JSON body (Content-Type: application/json)"),
                                 status_code=415, headers=SECURITY_HEADERS)
-        origin = request.headers.get("origin")
-        if origin is not None and urlsplit(origin).netloc.lower() != request.headers.get("host", "").lower():
+        if not same_origin(request.headers.get("origin"), request.headers.get("host")):
             return JSONResponse(error_message("a page from another site may not send commands"), status_code=403,
                                 headers=SECURITY_HEADERS)
         body = b""
@@ -232,7 +261,6 @@ def create_app(session: TabletSession, *, token: str | None = None,
         return JSONResponse(reply, status_code=400 if reply["type"] == "error" else 200, headers=SECURITY_HEADERS)
 
     async def ws_endpoint(websocket: WebSocket) -> None:
-        await websocket.accept()
         lock = asyncio.Lock()
 
         async def send(obj: dict[str, Any]) -> None:
@@ -242,10 +270,20 @@ def create_app(session: TabletSession, *, token: str | None = None,
 
         waker = asyncio.Event()
         last_seq = session.last_seq
-        await send(hello())
-        hub.wakers.add(waker)
-        sender = asyncio.create_task(_sender(session, send, waker, last_seq, period))
+        sender: asyncio.Task[None] | None = None
+        replies: set[asyncio.Task[None]] = set()
+
+        async def reply(raw: str | bytes) -> None:
+            try:
+                await send(await handle(raw))
+            except (WebSocketDisconnect, RuntimeError, OSError):
+                pass  # the page went away before its answer
+
         try:
+            await websocket.accept()
+            await send(hello())
+            hub.wakers.add(waker)
+            sender = asyncio.create_task(_sender(session, send, waker, last_seq, period))
             while True:
                 message = await websocket.receive()
                 if message["type"] == "websocket.disconnect":
@@ -253,13 +291,17 @@ def create_app(session: TabletSession, *, token: str | None = None,
                 raw = message.get("text")
                 if raw is None:
                     raw = message.get("bytes") or b""
-                await send(await handle(raw))
+                # each message in its own task: a Stop is not queued behind a Go still planning
+                task = asyncio.create_task(reply(raw))
+                replies.add(task)
+                task.add_done_callback(replies.discard)
         except (WebSocketDisconnect, RuntimeError, OSError):
-            pass  # the page went away
+            pass  # the page went away (during the handshake too)
         finally:
             hub.wakers.discard(waker)
-            sender.cancel()
-            await asyncio.gather(sender, return_exceptions=True)
+            if sender is not None:
+                sender.cancel()
+            await asyncio.gather(*([sender] if sender is not None else []), *replies, return_exceptions=True)
 
     async def lifespan(app: Starlette) -> Any:
         hub.loop = asyncio.get_running_loop()

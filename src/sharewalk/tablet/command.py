@@ -4,7 +4,7 @@
 ``sharewalk --help`` stays fast); :func:`run_command` checks the options, builds the
 :class:`~sharewalk.tablet.session.TabletSession` (map, scenario, simulated walker) and
 serves the Starlette app with uvicorn until interrupted. Exit status: 0 stopped by
-Ctrl-C after a clean shutdown, 2 bad input (unknown map, bad scenario, port out of
+Ctrl-C (SIGINT) or SIGTERM after a clean shutdown (the walker released), 2 bad input (unknown map, bad scenario, port out of
 range, a non-loopback ``--host`` without ``--token``), 1 an internal error (e.g. the
 port is taken).
 """
@@ -94,12 +94,56 @@ def run_command(args: argparse.Namespace, out_console: Any, err_console: Any) ->
         err_console.print(f"error: cannot listen on {args.host}:{args.port} ({exc})", markup=False)
         return EXIT_INTERNAL
     url = server.url(with_token=True)
-    out_console.print(f"tablet page on {url} (map {map_data.name}, strategy "
-                      f"{scenario.strategy}, speed x{args.speed:g}); Ctrl-C to stop", markup=False, soft_wrap=True)
+    # uvicorn runs in a thread and installs no signal handler: SIGTERM (a supervisor's
+    # stop) ends the wait as Ctrl-C does, so that the walker is released before exiting
+    previous = _on_sigterm_interrupt()
     try:
+        out_console.print(f"tablet page on {url} (map {map_data.name}, strategy "
+                          f"{scenario.strategy}, speed x{args.speed:g}); Ctrl-C to stop", markup=False,
+                          soft_wrap=True)
         server.wait()
     except KeyboardInterrupt:
         pass
     finally:
-        server.stop()
+        _shield(previous)
+        try:
+            server.stop()
+        finally:
+            _restore(previous)
+    out_console.print("stopped: the walker is released", markup=False)
     return EXIT_OK
+
+
+def _on_sigterm_interrupt() -> dict[Any, Any] | None:
+    """Make SIGTERM raise ``KeyboardInterrupt`` in the main thread (as SIGINT does);
+    returns the previous handlers of both (``None`` off the main thread: nothing changed)."""
+    import signal
+    import threading
+
+    if threading.current_thread() is not threading.main_thread():
+        return None
+
+    def handler(signum: int, frame: Any) -> None:
+        raise KeyboardInterrupt(signal.Signals(signum).name)
+
+    previous = {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGTERM, handler)
+    return previous
+
+
+def _shield(previous: dict[Any, Any] | None) -> None:
+    """Ignore SIGINT and SIGTERM while the server stops, so that a second one does not
+    cut the release short (only where :func:`_on_sigterm_interrupt` changed them)."""
+    import signal
+
+    if previous is not None:
+        for sig in previous:
+            signal.signal(sig, signal.SIG_IGN)
+
+
+def _restore(previous: dict[Any, Any] | None) -> None:
+    """Back to the handlers before :func:`_on_sigterm_interrupt`."""
+    import signal
+
+    for sig, handler in (previous or {}).items():
+        signal.signal(sig, handler if handler is not None else signal.SIG_DFL)

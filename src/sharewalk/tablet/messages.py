@@ -27,7 +27,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter, ValidationError
 
-#: Longest message accepted from a page [bytes] (the longest valid one is far shorter).
+#: Longest message accepted from a page [bytes, UTF-8 for a text frame] (the longest
+#: valid one is far shorter).
 MAX_MESSAGE_BYTES = 4096
 
 PlaceName = Annotated[str, Field(min_length=1, max_length=100)]
@@ -67,8 +68,12 @@ class MessageError(ValueError):
 
 def parse_message(raw: str | bytes) -> PlanRequest | GoRequest | StopRequest | PingRequest:
     """Validate one message from a page (:class:`MessageError` saying what is wrong)."""
-    if len(raw) > MAX_MESSAGE_BYTES:
-        raise MessageError(f"message of {len(raw)} bytes: expected at most {MAX_MESSAGE_BYTES}")
+    # bytes, also for a text frame (its UTF-8); a string longer in characters is longer in bytes
+    exact = isinstance(raw, bytes) or len(raw) <= MAX_MESSAGE_BYTES
+    size = len(raw) if isinstance(raw, bytes) or not exact else len(raw.encode("utf-8", "surrogatepass"))
+    if size > MAX_MESSAGE_BYTES:
+        raise MessageError(f"message of {'' if exact else 'at least '}{size} bytes: expected at most "
+                           f"{MAX_MESSAGE_BYTES}")
     try:
         data = json.loads(raw)
     except (ValueError, RecursionError) as exc:

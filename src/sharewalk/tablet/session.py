@@ -4,7 +4,8 @@ A :class:`TabletSession` owns one walker (a :class:`Guidance`: the simulated wal
 :mod:`sharewalk.runtime` in wall-clock time, or hardware through the same interface),
 one map and the scenario's strategy. :meth:`~TabletSession.go` plans a path (thesis
 §3.3) from the walker's current pose to a named place and starts the guidance in a
-thread; :meth:`~TabletSession.stop` releases the walker at once. The guidance thread
+thread; :meth:`~TabletSession.stop` releases the walker at once (without waiting for a
+``go`` in progress, which then does not start its run). The guidance thread
 calls :meth:`~TabletSession.on_tick` every control period: it only copies a few numbers
 and appends the actuator transitions (brake, bracelet, motors, authority) to a bounded
 event log, then pokes the listeners (which must not block either), so a slow page never
@@ -87,8 +88,9 @@ def _runtime() -> tuple[Any, Any]:
 
 
 class RuntimeGuidance:
-    """A walker driven by the runtime's loop (``sharewalk.runtime.Runtime``) at the
-    strategy's control period.
+    """A walker driven by the runtime's loop (``sharewalk.runtime.Runtime``, one per
+    run) at the scenario's control period (``RuntimeParams.for_scenario``: its ``dt``,
+    as ``sharewalk drive``; ``params`` overrides).
 
     ``io`` is the walker (a ``sharewalk.runtime.WalkerIO`` with a ``pose`` property);
     by default the scenario's simulated walker (``SimulatedWalkerIO.from_scenario``: its
@@ -102,11 +104,15 @@ class RuntimeGuidance:
 
     def __init__(self, scenario: Any, *, io: Any = None, seed: int | None = None, params: Any = None) -> None:
         runtime, io_class = _runtime()
+        from ..runtime import RuntimeParams
+
         self._runtime = runtime
         self.scenario = scenario
-        self.params = params
+        # the scenario's control period (its dt), as `sharewalk drive`
+        self.params = params if params is not None else RuntimeParams.for_scenario(scenario)
         self.io = io if io is not None else io_class.from_scenario(scenario, seed=seed)
         self._lock = threading.Lock()
+        self.current: Any = None  # the Runtime of the run in progress (one per destination)
 
     @property
     def pose(self) -> tuple[float, float, float]:
@@ -120,12 +126,21 @@ class RuntimeGuidance:
 
             if isinstance(self.io, SimulatedPerson):  # the simulated person heads there too
                 self.io.set_path(path)
-            extra = {} if self.params is None else {"params": self.params}
-            runtime = self._runtime(controller, self.io, path, **extra)
-            return runtime.run(stop=stop, on_tick=on_tick, speed=speed)
+            runtime = self._runtime(controller, self.io, path, self.params)
+            self.current = runtime
+            try:
+                return runtime.run(stop=stop, on_tick=on_tick, speed=speed)
+            finally:
+                self.current = None
 
     def release(self, reason: str) -> None:
-        self.io.release()
+        """Release the walker now, from any thread: through the run's Runtime when one
+        runs (it then writes no further command), else the IO directly."""
+        runtime = self.current
+        if runtime is not None:
+            runtime.release(reason, fault=False)
+        else:
+            self.io.release()
 
 
 def display_name(place: str) -> str:
@@ -277,6 +292,8 @@ class TabletSession:
         self.params = params or TabletParams()
         self.planner = planner_for(map_data, geometry=scenario.walker.geometry).prepare()
         self._lock = threading.RLock()  # commands (go, stop) one at a time
+        self._stops = 0  # stop commands so far (a go started before one does not start its run)
+        self._start_lock = threading.Lock()  # a run's start against a stop's count (held briefly)
         # a run's end (its thread) against its stop (a command): never both announced;
         # the guidance thread takes only this lock, so a command joining it cannot deadlock
         self._end_lock = threading.Lock()
@@ -385,6 +402,7 @@ class TabletSession:
         cannot be planned is announced, and leaves the walker released."""
         from ..planning import PlanningError
 
+        generation = self._stops
         with self._lock:
             if place not in self.map.places:
                 text = f"There is no place called {place} on this map."
@@ -402,27 +420,55 @@ class TabletSession:
             plan_json = plan.to_json()
             run = _Run(place=place, path=plan.path, plan=plan_json)
             controller = self.scenario.controller_for(plan.path)
-            self._run = run
+            with self._start_lock:
+                if self._stops != generation:  # Stop was pressed meanwhile: this run does not start
+                    return {"ok": False, "text": "Stopped. The walker is released: you can push it freely.",
+                            "path": None}
+                self._run = run
             self._last_actuators, self._last_authority = {}, None
             self._set(phase="guiding", place=place, s_m=0.0, remaining_m=float(plan.length_m))
             path = self.current_path()
             self._event({"type": "path", **(path or {})})
             text = f"Going to {label}: {plan.length_m:.0f} metres. {_turn_text(turn)}"
             self._announce(text, "info")
-            run.thread = threading.Thread(target=self._guide, args=(run, controller), name=f"tablet-guide-{place}",
-                                          daemon=True)
-            run.thread.start()
+            with self._start_lock:
+                if self._stops != generation:
+                    run.stop.set()
+                    self._set(phase="stopped")
+                    return {"ok": False, "text": "Stopped. The walker is released: you can push it freely.",
+                            "path": None}
+                run.thread = threading.Thread(target=self._guide, args=(run, controller),
+                                              name=f"tablet-guide-{place}", daemon=True)
+                run.thread.start()
             return {"ok": True, "text": text, "path": path}
 
     def stop(self) -> dict[str, Any]:
-        """Release the walker at once and end the guidance (if any)."""
-        with self._lock:
-            was = self._run is not None and self._state["phase"] == "guiding"
-            self._stop_run(announce=True)
-            if not was:
-                self.guidance.release("stop button")
-            text = "Stopped. The walker is released: you can push it freely."
+        """Release the walker at once and end the guidance (if any).
+
+        The release comes first, without waiting for a command in progress (a ``go``
+        planning or joining the previous run holds the command lock for up to
+        ``stop_join_s``): the current run's stop event is set and the walker released
+        from this thread, and a ``go`` in progress does not start its run. Then, if no
+        ``go`` is in progress, the run's thread is joined; the stop is announced."""
+        with self._start_lock:
+            self._stops += 1
+            run = self._run
+        guiding = False
+        if run is not None:
+            with self._end_lock:
+                guiding = not run.stop.is_set()
+                run.stop.set()
+        self.guidance.release("stop button")
+        text = "Stopped. The walker is released: you can push it freely."
+        if not self._lock.acquire(blocking=False):  # a go in progress: it will not start its run
+            self._set(phase="stopped", robot_share=0.0, authority="user", brake=0, bracelet=0, motors=False)
+            self._announce(text, "info")
             return {"ok": True, "text": text}
+        try:
+            self._stop_run(announce=True, guiding=guiding if self._run is run else None)
+        finally:
+            self._lock.release()
+        return {"ok": True, "text": text}
 
     def close(self) -> None:
         """Stop the guidance and release the walker (the server is shutting down)."""
@@ -430,7 +476,7 @@ class TabletSession:
             self._stop_run(announce=False)
             self.guidance.release("server shutdown")
 
-    def _stop_run(self, *, announce: bool) -> None:
+    def _stop_run(self, *, announce: bool, guiding: bool | None = None) -> None:
         run = self._run
         if run is None:
             if announce:
@@ -438,7 +484,8 @@ class TabletSession:
                 self._announce("Stopped. The walker is released: you can push it freely.", "info")
             return
         with self._end_lock:
-            guiding = not run.stop.is_set()  # else it arrived, failed or was stopped before
+            if guiding is None:  # (else the stop command set the event and says)
+                guiding = not run.stop.is_set()  # else it arrived, failed or was stopped before
             run.stop.set()
         if run.thread is not None and run.thread is not threading.current_thread():
             run.thread.join(self.params.stop_join_s)

@@ -6,11 +6,14 @@
   const LABEL_PX = 22;          // place labels on the map: at least this tall on screen
   const TRAIL_POINTS = 2000;    // the trail keeps this many points
   const EVENTS_SHOWN = 6;
+  const PING_MS = 4000;         // a ping this often: an idle server sends nothing otherwise
+  const STALE_MS = 10000;       // no message for this long: the connection is dead (half-open)
   const token = new URLSearchParams(window.location.search).get("token");
   const $ = (id) => document.getElementById(id);
-  const view = { map: null, bounds: null, trail: [], socket: null, retry: 500, chosen: null, states: 0 };
+  const view = { map: null, bounds: null, trail: [], socket: null, retry: 500, chosen: null, states: 0,
+                 connected: false, lastMessage: 0, refused: false };
   // figures the tests and the benchmark read: states received, their latency [s]
-  window.sharewalk = { states: 0, latencies: [], phase: "connecting", last: null };
+  window.sharewalk = { states: 0, latencies: [], phase: "connecting", last: null, connected: false };
 
   function el(tag, attrs, parent) {
     const node = document.createElementNS(SVG, tag);
@@ -54,6 +57,7 @@
       button.dataset.place = place.name;
       button.textContent = place.label;
       button.setAttribute("aria-pressed", "false");
+      button.disabled = !view.connected;
       button.addEventListener("click", () => go(place.name));
       buttons.appendChild(button);
     }
@@ -178,12 +182,27 @@
       case "event": addEvent(msg.text); break;
       case "ack": if (!msg.ok && msg.text) announce(msg.text, "error"); break;
       case "error": announce("The walker did not understand: " + msg.message, "error"); break;
+      case "pong": break;
       default: break;
     }
   }
 
+  // connected: live updates; not: the status is greyed (stale) and the places disabled
+  function setConnected(on, text) {
+    view.connected = on;
+    window.sharewalk.connected = on;
+    document.body.dataset.connected = String(on);
+    $("connection").textContent = text;
+    for (const b of document.querySelectorAll(".place")) b.disabled = !on;
+  }
+
+  function live() {
+    return view.connected && view.socket && view.socket.readyState === WebSocket.OPEN &&
+      Date.now() - view.lastMessage < STALE_MS;
+  }
+
   function send(obj) {
-    if (view.socket && view.socket.readyState === WebSocket.OPEN) {
+    if (live()) {
       view.socket.send(JSON.stringify(obj));
       return true;
     }
@@ -194,31 +213,81 @@
     const label = (view.map.places.find((p) => p.name === place) || { label: place }).label;
     if (send({ type: "go", place: place })) announce("Finding the way to " + label + "\u2026", "info");
   }
-  function stop() { send({ type: "stop" }); }
+
+  // Stop over the WebSocket when it is live, else over plain HTTP (POST /api/command)
+  function stop() {
+    if (live()) { view.socket.send(JSON.stringify({ type: "stop" })); return; }
+    const headers = { "Content-Type": "application/json" };
+    if (token) headers["X-Sharewalk-Token"] = token;
+    window.sharewalk.stopPosts = (window.sharewalk.stopPosts || 0) + 1;
+    fetch("/api/command", { method: "POST", headers: headers, body: JSON.stringify({ type: "stop" }),
+                            cache: "no-store" })
+      .then((r) => r.json().then((msg) => {
+        if (r.ok && msg.ok) announce(msg.text || "Stopped. The walker is released.", "info");
+        else announce("The walker did not stop: " + (msg.message || msg.text || r.status), "error");
+      }))
+      .catch(() => announce("The walker cannot be reached: press its own stop button.", "error"));
+  }
+
+  function refused(reason) {
+    view.refused = true;
+    const wrong = /token/i.test(reason || "");
+    setConnected(false, wrong ? "Wrong token: open the address with the walker's token"
+                              : "Refused by the walker: " + (reason || "not allowed"));
+    setPhase("refused");
+  }
 
   function connect() {
+    if (view.refused) return;
     const scheme = window.location.protocol === "https:" ? "wss://" : "ws://";
     const url = scheme + window.location.host + "/ws" + (token ? "?token=" + encodeURIComponent(token) : "");
     const socket = new WebSocket(url);
     view.socket = socket;
     socket.addEventListener("open", () => {
+      if (view.socket !== socket) return;
       view.retry = 500;
-      $("connection").textContent = "Connected to the walker";
+      view.lastMessage = Date.now();
+      setConnected(true, "Connected to the walker");
     });
     socket.addEventListener("message", (ev) => {
+      if (view.socket !== socket) return;
+      view.lastMessage = Date.now();
+      if (!view.connected) setConnected(true, "Connected to the walker");
       try { handle(JSON.parse(ev.data)); } catch (err) { console.error(err); }
     });
-    socket.addEventListener("close", () => {
-      $("connection").textContent = "Not connected: trying again\u2026";
-      setPhase("connecting");
-      window.setTimeout(connect, view.retry);
-      view.retry = Math.min(view.retry * 2, 5000);
+    socket.addEventListener("close", (ev) => {
+      if (view.socket !== socket) return;  // (a stale socket already replaced)
+      view.socket = null;
+      if (ev.code === 1008) { refused(ev.reason); return; }
+      lost("Not connected: trying again\u2026");
     });
+  }
+
+  function lost(text) {
+    setConnected(false, text);
+    setPhase("connecting");
+    window.setTimeout(connect, view.retry);
+    view.retry = Math.min(view.retry * 2, 5000);
+  }
+
+  // a ping keeps an idle connection talking; silence past STALE_MS means it is dead
+  function watch() {
+    const socket = view.socket;
+    if (!socket || socket.readyState !== WebSocket.OPEN) return;
+    if (Date.now() - view.lastMessage > STALE_MS) {
+      view.socket = null;  // its close event (which may come late) is ignored
+      try { socket.close(); } catch (err) { /* already closing */ }
+      lost("Connection lost: trying again\u2026");
+      return;
+    }
+    socket.send(JSON.stringify({ type: "ping", id: Date.now() }));
   }
 
   window.addEventListener("DOMContentLoaded", () => {
     $("stop").addEventListener("click", stop);
     window.addEventListener("resize", scaleLabels);
+    setConnected(false, "Connecting to the walker\u2026");
+    window.setInterval(watch, PING_MS);
     connect();
   });
 })();
