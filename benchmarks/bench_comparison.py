@@ -2,7 +2,7 @@
 
 Run from the repository root::
 
-    .venv/bin/python benchmarks/bench_comparison.py           # the full experiment, about 3 minutes in all
+    .venv/bin/python benchmarks/bench_comparison.py           # the full experiment, about 5 minutes in all
     .venv/bin/python benchmarks/bench_comparison.py --quick   # lab only, 10 people
     .venv/bin/python benchmarks/bench_comparison.py --json    # table on stderr, one JSON object on stdout
 
@@ -25,8 +25,8 @@ Rows (one repetition each: a row is itself minutes of simulation):
     the comfort metric itself.
 
 walker-steps: the 7 ms steps every walker simulated (sum over the walkers of their
-simulated time over dt, the strategies' and the plain walkers' batches: the experiment's
-own count, ``summary["walker_steps"]``), the same in every row.
+simulated time over dt, the strategies', the plain walkers' and the probes' batches: the
+experiment's own count, ``summary["walker_steps"]``), the same in every row.
 """
 
 from __future__ import annotations
@@ -83,18 +83,24 @@ def measure_plain(summary: dict, users: int, with_writer: bool) -> float:
     from sharewalk.metrics.comfort import ComfortWriter
     from sharewalk.models.walkers import WALKERS
     from sharewalk.sim.loop import SimSettings, simulate_walkers
-    from sharewalk.users.population import PopulationUser
+    from sharewalk.users.population import PopulationParams, PopulationUser
 
     routes = plan_routes(summary["maps"])
     setups = strategy_setups()
-    batches = [(setups[s], r) for s in summary["strategies"] for r in routes]
+    people = PopulationParams()
+    batches = [(setups[s], r, people) for s in summary["strategies"] for r in routes]
     extra = [v for v in summary["plain_walker_baselines"] if not (v == "braked" and "none" in summary["strategies"])]
-    batches += [(type(setups["none"])(v, setups["none"].controller_for, 0.0, ()), r) for v in extra for r in routes]
+    batches += [(type(setups["none"])(v, setups["none"].controller_for, 0.0, ()), r, people)
+                for v in extra for r in routes]
+    probe = summary.get("probes", {}).get("variable_stiffness_soft_grip")
+    if probe is not None:  # the grip hypothesis's rerun (summary["probes"])
+        soft = PopulationParams(hand_stiffness=probe["hand_stiffness_nm_per_rad"])
+        batches += [(setups["variable_stiffness"], r, soft) for r in routes]
     t = time.perf_counter()
-    for setup, route in batches:
+    for setup, route, params in batches:
         walker = WALKERS[setup.vehicle]()
         path = route["path"]
-        user = PopulationUser(path, plant=walker.name, geometry=walker.geometry)
+        user = PopulationUser(path, params, plant=walker.name, geometry=walker.geometry)
         kw = dict(log_every=1) if with_writer else {}
         writers = [ComfortWriter(0.007)] if with_writer else []
         simulate_walkers(path, walker, user, setup.controller_for(path), np.tile(route["pose"], (users, 1)),
@@ -115,7 +121,7 @@ def main() -> int:
     # warm-up: the compiled kernels and the lazy imports, so that no row pays them
     measure_experiment({"comparison": {"maps": ["lab"], "routes_per_map": 1, "duration_s": 2.0}}, 2)
     t_exp, summary = measure_experiment(settings, users)
-    steps_all = float(sum(summary["walker_steps"].values()))  # the strategies' and the plain walkers' batches
+    steps_all = float(sum(summary["walker_steps"].values()))  # the strategies', plain walkers' and probes' batches
     rows = {"cli": measure_cli(settings, users), "experiment": t_exp,
             "plain_simulations": measure_plain(summary, users, with_writer=False),
             "with_comfort_writer": measure_plain(summary, users, with_writer=True)}

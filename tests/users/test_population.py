@@ -82,3 +82,19 @@ def test_bad_input_is_refused():
         PopulationUser(PATH, plant="bicycle")
     with pytest.raises(ParameterError, match="pace_amplitude"):
         PopulationParams(pace_mean=0.5, pace_amplitude=0.6)
+
+
+def test_the_defaults_are_the_sources_values():
+    """Each default in one place: the chapter-5 fitted cue response and lab pace (§5.5,
+    Table 5.3), the §5.3.2 drift and the FrontSteeringHardware grip."""
+    from sharewalk.experiments.chapter5 import FITTED_HAPTIC_RESPONSE, LAB_SPEED
+    from sharewalk.models.walkers import FrontSteeringHardware
+    from sharewalk.users.steering import DriftSteering
+
+    p = PopulationParams()
+    assert p.haptic == FITTED_HAPTIC_RESPONSE
+    assert (p.pace_mean, p.pace_amplitude, p.pace_frequency) == (LAB_SPEED.mean, LAB_SPEED.amplitude,
+                                                                  LAB_SPEED.frequency)
+    assert (p.sigma, p.tau) == (DriftSteering().sigma, DriftSteering().tau)
+    hw = FrontSteeringHardware()
+    assert (p.hand_stiffness, p.hand_damping) == (hw.hand_stiffness, hw.hand_damping)

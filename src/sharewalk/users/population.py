@@ -19,8 +19,9 @@ Traits (drawn in this order from the person's stream, every factor uniform in
    the chapter-5 lab participants (0.8 +- 0.3 m/s at 0.3 Hz), and the phase of the
    oscillation, uniform in ``[0, 2 pi)``;
 3. the grip on a steering column: factors on the hand stiffness ``K_h`` and damping
-   ``B_h`` of :class:`~sharewalk.models.walkers.FrontSteeringHardware` (10 N m/rad,
-   0.5 N m s/rad).
+   ``B_h`` of the default :class:`~sharewalk.models.walkers.FrontSteeringHardware` (10 N m/rad,
+   0.5 N m s/rad; the options ``population.hand_stiffness`` and ``population.hand_damping``,
+   not a scenario's ``[vehicle]`` table).
 
 How each trait acts on each plant (the walker decides, not the person):
 
@@ -41,8 +42,9 @@ grip          none (no column)            none (no column)             the colum
 On the front-steering walker the person is a torque user (``acts_on = "torque"``): the
 intent carries the torque and also the turning rate ``omega_u`` the person wants, so a
 comfort metric compares what the person wanted with what the walker did on every plant
-(:mod:`sharewalk.metrics.comfort`). The grip is the hand model of the walker's own
-:class:`~sharewalk.models.walkers.FrontSteeringHardware`, with each person's gains.
+(:mod:`sharewalk.metrics.comfort`). The grip is the hand model of
+:class:`~sharewalk.models.walkers.FrontSteeringHardware`, with each person's gains (drawn
+around the :class:`PopulationParams` nominal values).
 """
 
 from __future__ import annotations
@@ -63,6 +65,7 @@ from ..models.geometry import WalkerGeometry
 from ..models.walkers import FrontSteeringHardware, UserIntent
 from ..noise import RandomStream, walker_seeds
 from .haptic import HapticResponse, HapticResponsiveSteering, HapticUserState, WalkerTraits
+from .steering import DriftSteering
 
 FloatArray = NDArray[np.float64]
 
@@ -70,12 +73,14 @@ FloatArray = NDArray[np.float64]
 ACTS_ON = {"unicycle": "omega", "braked": "omega", "diff_drive": "omega", "front_steering": "torque"}
 
 _HW = FrontSteeringHardware()
+_DRIFT = DriftSteering()
 
 
 def _fitted_response() -> HapticResponse:
     """The chapter-5 fitted participants' cue response (45 deg/s, no growth, a 34.5 deg/s
     lean, 0.35 s release; :data:`sharewalk.experiments.chapter5.FITTED_HAPTIC_RESPONSE`,
-    repeated here so that the users layer does not import the experiments)."""
+    repeated here so that the users layer does not import the experiments; a test ties
+    the two: tests/users/test_population.py)."""
     return HapticResponse(spread=0.3, release_reaction=0.35, turn_rate=math.radians(45.0),
                           turn_rate_growth=0.0, lean_step=math.radians(34.5))
 
@@ -85,17 +90,18 @@ class PopulationParams:
     """The population of :class:`PopulationUser` (option ``population`` of
     ``strategy-comparison``)."""
 
-    sigma: float = param(0.25, unit="rad/s", symbol="sigma_omega", source="§5.3.2 drift (DriftSteering default)",
+    sigma: float = param(_DRIFT.sigma, unit="rad/s", symbol="sigma_omega", source="§5.3.2 drift (DriftSteering.sigma)",
                          doc="nominal stationary std of the person's drift in turning rate", ge=0.0, le=5.0)
-    tau: float = param(0.5, unit="s", symbol="tau", source="§5.3.2 drift (DriftSteering default)",
+    tau: float = param(_DRIFT.tau, unit="s", symbol="tau", source="§5.3.2 drift (DriftSteering.tau)",
                        doc="correlation time of the drift", gt=0.0, le=60.0)
     haptic: HapticResponse = field(default_factory=_fitted_response)
-    pace_mean: float = param(0.8, unit="m/s", symbol="", source="chapter 5 lab participants (LAB_SPEED)",
-                             doc="nominal mean walking speed", gt=0.0, le=2.0)
-    pace_amplitude: float = param(0.3, unit="m/s", symbol="", source="chapter 5 lab participants (LAB_SPEED)",
+    pace_mean: float = param(0.8, unit="m/s", symbol="", source="chapter 5 lab participants "
+                             "(chapter5.LAB_SPEED.mean; a test ties them)", doc="nominal mean walking speed", gt=0.0, le=2.0)
+    pace_amplitude: float = param(0.3, unit="m/s", symbol="", source="chapter 5 lab "
+                                  "participants (chapter5.LAB_SPEED.amplitude; a test ties them)",
                                   doc="nominal amplitude of the speed's oscillation (at most the mean)", ge=0.0,
                                   le=2.0)
-    pace_frequency: float = param(0.3, unit="Hz", symbol="", source="§5.3.2 (0.3 Hz)",
+    pace_frequency: float = param(0.3, unit="Hz", symbol="", source="§5.3.2 (0.3 Hz; chapter5.LAB_SPEED.frequency)",
                                   doc="frequency of the speed's oscillation", gt=0.0, le=5.0)
     hand_stiffness: float = param(_HW.hand_stiffness, unit="N m/rad", symbol="K_h",
                                   source="FrontSteeringHardware.hand_stiffness",
