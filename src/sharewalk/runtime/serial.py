@@ -109,23 +109,24 @@ def _f(a: Any) -> str:
     return repr(float(np.asarray(a, dtype=float).reshape(-1)[0]))
 
 
-def _int(fields: dict[str, str], key: str, line: str) -> int:
-    """An integer field (a request number, a sequence number)."""
+def _field(fields: dict[str, str], key: str, line: str, kind: type = float) -> Any:
+    """The field ``key`` of a line from the walker as ``kind`` (``int``: a request or a
+    sequence number; ``float``: a measurement), else a :class:`WalkerFault`."""
     try:
-        return int(fields[key])
+        return kind(fields[key])
     except KeyError:
         raise WalkerFault(f"malformed line from the walker: {line!r} (no {key}=)") from None
     except ValueError:
-        raise WalkerFault(f"malformed line from the walker: {line!r} ({key}= is not an integer)") from None
+        what = "an integer" if kind is int else "a number"
+        raise WalkerFault(f"malformed line from the walker: {line!r} ({key}= is not {what})") from None
+
+
+def _int(fields: dict[str, str], key: str, line: str) -> int:
+    return _field(fields, key, line, int)
 
 
 def _num(fields: dict[str, str], key: str, line: str) -> float:
-    try:
-        return float(fields[key])
-    except KeyError:
-        raise WalkerFault(f"malformed line from the walker: {line!r} (no {key}=)") from None
-    except ValueError:
-        raise WalkerFault(f"malformed line from the walker: {line!r} ({key}= is not a number)") from None
+    return _field(fields, key, line, float)
 
 
 class SerialWalkerIO:
